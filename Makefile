@@ -1,0 +1,27 @@
+# Two entry points on a fresh machine:  `make demo` (quick benchmark, visible result) and `make test`.
+# Each bootstraps its own virtual environment in .venv (torch from the local CPU wheel).
+VENV ?= .venv
+PY := $(VENV)/bin/python
+export MUJOCO_GL ?= egl
+export MENAGERIE_ROOT ?= $(abspath ../shared/menagerie)
+export PYTHONUNBUFFERED := 1
+
+.PHONY: demo test venv clean
+
+$(VENV)/.installed: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[test]'
+	touch $@
+
+venv: $(VENV)/.installed
+
+demo: $(VENV)/.installed
+	$(VENV)/bin/ssargsim demo --out out/demo
+
+test: $(VENV)/.installed
+	$(VENV)/bin/pytest -q
+
+clean:
+	rm -rf $(VENV) out

@@ -1,0 +1,1 @@
+"""Motion: differential IK with mink and the pick-and-place executor."""

@@ -1,0 +1,33 @@
+"""Exceptions raised by ssargsim; each message says what to do about it."""
+
+
+class SsargsimError(Exception):
+    """Base class of every error ssargsim raises on purpose."""
+
+
+class MissingDataError(SsargsimError):
+    """Required external data (menagerie, YCB) was not found."""
+
+
+class UnknownObjectError(SsargsimError):
+    """An object name is not in the library."""
+
+
+class MeshLoadError(SsargsimError):
+    """A mesh file could not be loaded or is degenerate."""
+
+
+class ScenarioError(SsargsimError):
+    """A scenario file or scenario name is invalid."""
+
+
+class SceneGenerationError(SsargsimError):
+    """A scene could not be generated (workspace too small, retries exhausted)."""
+
+
+class PhysicsError(SsargsimError):
+    """The simulation diverged (NaN or runaway velocities)."""
+
+
+class UnknownPlannerError(SsargsimError):
+    """No planner is registered under the requested name."""

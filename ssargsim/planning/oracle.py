@@ -1,0 +1,161 @@
+"""The oracle planner: an antipodal grasp on the highest object, from ground-truth masks.
+
+It sees the robust depth like any planner, plus the ground-truth segmentation. It is the upper
+bound of the benchmark and the executor's acceptance test.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ssargsim.geometry import rotation_between
+from ssargsim.planning.grasp import Grasp
+from ssargsim.planning.observation import Observation
+from ssargsim.planning.pointcloud import observation_points, surface_normal
+from ssargsim.planning.registry import register_planner
+from ssargsim.sim.cell import GRIPPER_MAX_WIDTH
+
+_DOWN = np.array([0.0, 0.0, -1.0])
+
+
+@dataclass(frozen=True)
+class OracleConfig:
+    """Geometry of the antipodal search (metres, radians)."""
+
+    stride: int = 2
+    """Pixel stride when back-projecting the depth image."""
+    min_points: int = 30
+    normal_radius: float = 0.02
+    max_tilt: float = np.deg2rad(30.0)
+    """Largest angle between the approach and straight down."""
+    n_angles: int = 18
+    """Closing directions tried in [0, pi)."""
+    pad_half_width: float = 0.011
+    """Half width of a finger pad across the closing direction."""
+    finger_thickness: float = 0.012
+    finger_clearance: float = 0.006
+    """Free space wanted beyond the object on each side when the gripper opens."""
+    max_width: float = GRIPPER_MAX_WIDTH - 0.012
+    grasp_depth: float = 0.025
+    """How far below the top surface the TCP goes (along the approach)."""
+    fingertip_beyond_tcp: float = 0.022
+    table_clearance: float = 0.004
+    """Fingertips stay this far above the table."""
+    max_candidates: int = 8
+
+
+def _frame(approach: np.ndarray, angle: float) -> np.ndarray:
+    """Gripper rotation whose z is `approach` and whose x is at `angle` about it."""
+    base = rotation_between(np.array([0.0, 0.0, 1.0]), approach)
+    c, s = np.cos(angle), np.sin(angle)
+    spin = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return base @ spin
+
+
+@register_planner("oracle")
+class OraclePlanner:
+    """Antipodal grasps on the highest visible object, approached along its surface normal."""
+
+    uses_ground_truth = True
+
+    def __init__(self, config: OracleConfig = OracleConfig()) -> None:
+        self.config = config
+
+    def plan(self, observation: Observation) -> list[Grasp]:
+        gt = observation.ground_truth
+        if gt is None:
+            raise ValueError("the oracle planner needs observation.ground_truth (uses_ground_truth=True)")
+        cfg = self.config
+        points = observation_points(observation, cfg.stride)
+        seg = gt.segmentation[:: cfg.stride, :: cfg.stride]
+        valid = np.isfinite(points[..., 0])
+        heights: list[tuple[float, int]] = []
+        for object_id in gt.object_ids:
+            mask = (seg == object_id) & valid
+            if mask.sum() >= cfg.min_points:
+                heights.append((float(np.percentile(points[mask][:, 2], 95)), object_id))
+        heights.sort(reverse=True)
+        viewpoint = observation.T_base_camera[:3, 3]
+        scene = points[valid]
+        scene_ids = seg[valid]
+        grasps: list[Grasp] = []
+        for _, object_id in heights:
+            grasps += self._grasps_for(object_id, scene, scene_ids, viewpoint)
+            if len(grasps) >= cfg.max_candidates:
+                break
+        return grasps[: cfg.max_candidates]
+
+    def _grasps_for(self, object_id: int, scene: np.ndarray, scene_ids: np.ndarray, viewpoint: np.ndarray) -> list[Grasp]:
+        cfg = self.config
+        target = scene[scene_ids == object_id]
+        others = scene[(scene_ids != object_id)]
+        top = np.percentile(target[:, 2], 95)
+        upper = target[target[:, 2] > top - 0.03]
+        centre_xy = np.median(upper[:, :2], axis=0)
+        near = upper[np.linalg.norm(upper[:, :2] - centre_xy, axis=1) < 0.015]
+        if len(near) < 5:
+            near = upper
+        centre = near[np.argmin(np.linalg.norm(near[:, :2] - centre_xy, axis=1))]
+        try:
+            normal = surface_normal(target, centre, viewpoint, cfg.normal_radius)
+        except ValueError:
+            normal = -_DOWN
+        approach = -normal
+        tilt = np.arccos(np.clip(np.dot(approach, _DOWN), -1.0, 1.0))
+        if tilt > cfg.max_tilt:
+            axis = np.cross(_DOWN, approach)
+            axis /= np.linalg.norm(axis)
+            k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            approach = (np.eye(3) + np.sin(cfg.max_tilt) * k + (1 - np.cos(cfg.max_tilt)) * k @ k) @ _DOWN
+        candidates = []
+        for angle in np.linspace(0.0, np.pi, cfg.n_angles, endpoint=False):
+            rotation = _frame(approach, angle)
+            grasp = self._evaluate(object_id, rotation, centre, target, others)
+            if grasp is not None:
+                candidates.append(grasp)
+        candidates.sort(key=lambda g: -g.quality)
+        return candidates[:3]
+
+    def _evaluate(
+        self, object_id: int, rotation: np.ndarray, centre: np.ndarray, target: np.ndarray, others: np.ndarray
+    ) -> Grasp | None:
+        """Width, depth and collision check of one closing direction; None if infeasible."""
+        cfg = self.config
+        x_axis, y_axis, z_axis = rotation[:, 0], rotation[:, 1], rotation[:, 2]
+        rel = target - centre
+        along_y, along_z = rel @ y_axis, rel @ z_axis
+        # Points the pads can touch: the slab across the pads, from the top down to the fingertips.
+        depth = cfg.grasp_depth
+        slab = (np.abs(along_y) < cfg.pad_half_width) & (along_z > -0.01) & (along_z < depth + cfg.fingertip_beyond_tcp)
+        if slab.sum() < 10:
+            return None
+        xs = rel[slab] @ x_axis
+        lo, hi = np.percentile(xs, 1), np.percentile(xs, 99)
+        width = float(hi - lo)
+        if width > cfg.max_width or width < 0.004:
+            return None
+        mid = centre + x_axis * (lo + hi) / 2.0
+        tcp = mid + z_axis * depth
+        tip_z = (tcp + z_axis * cfg.fingertip_beyond_tcp)[2]
+        if tip_z < cfg.table_clearance:
+            tcp = tcp + z_axis * (cfg.table_clearance - tip_z) / max(1e-3, -z_axis[2])
+        opening = min(GRIPPER_MAX_WIDTH, width + 2 * cfg.finger_clearance)
+        # Collision: points of other objects inside the two finger volumes as the gripper descends.
+        collisions = 0
+        if len(others):
+            rel_o = others - mid
+            ox, oy, oz = rel_o @ x_axis, rel_o @ y_axis, rel_o @ z_axis
+            in_y = np.abs(oy) < cfg.pad_half_width + 0.004
+            in_z = oz < depth + cfg.fingertip_beyond_tcp
+            inner = opening / 2.0
+            in_x = (np.abs(ox) > inner - cfg.finger_clearance) & (np.abs(ox) < inner + cfg.finger_thickness)
+            between = np.abs(ox) <= inner - cfg.finger_clearance
+            collisions = int(np.count_nonzero(in_x & in_y & in_z)) + int(np.count_nonzero(between & in_y & (oz < 0.0) & (oz > -0.005)))
+        tilt = np.arccos(np.clip(-z_axis[2], -1, 1))
+        quality = float(np.clip(1.0 - width / GRIPPER_MAX_WIDTH, 0, 1) * 0.5 + 0.5 * (1 - tilt / np.pi))
+        if collisions:
+            quality *= 0.2 / (1 + collisions / 10)
+        return Grasp.from_pose(tcp, rotation, opening, quality=quality, target=object_id,
+                               info={"object_width": width, "collision_points": collisions})

@@ -1,0 +1,42 @@
+"""Depth images to base-frame point clouds, and local surface normals (paper Eq. 9, 13, 14)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ssargsim.planning.observation import Observation
+
+
+def depth_to_points(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, stride: int = 1) -> np.ndarray:
+    """Every pixel of a depth image (m) as a base-frame point, (H//stride, W//stride, 3); NaN if invalid."""
+    d = depth[::stride, ::stride].astype(np.float64)
+    v, u = np.mgrid[0 : depth.shape[0] : stride, 0 : depth.shape[1] : stride]
+    x = (u - K[0, 2]) / K[0, 0] * d  # Eq. 9
+    y = (v - K[1, 2]) / K[1, 1] * d
+    cam = np.stack([x, y, d], axis=-1)
+    base = cam @ T_base_camera[:3, :3].T + T_base_camera[:3, 3]
+    base[d <= 0] = np.nan
+    return base
+
+
+def observation_points(observation: Observation, stride: int = 2) -> np.ndarray:
+    """The observation's depth as base-frame points (H//stride, W//stride, 3), NaN where invalid."""
+    return depth_to_points(observation.depth, observation.K, observation.T_base_camera, stride)
+
+
+def surface_normal(points: np.ndarray, centre: np.ndarray, viewpoint: np.ndarray, radius: float = 0.02) -> np.ndarray:
+    """Unit normal at `centre` from the points within `radius` (m), pointing toward `viewpoint`.
+
+    PCA of the local covariance (Eq. 14); the normal is the eigenvector of the smallest eigenvalue,
+    its sign chosen to face the camera (Eq. 13).
+    """
+    near = points[np.linalg.norm(points - centre, axis=1) < radius]
+    if len(near) < 5:
+        raise ValueError(f"only {len(near)} points within {radius} m of the grasp point; cannot fit a normal")
+    diff = near - centre
+    covariance = diff.T @ diff / len(near)  # Eq. 14
+    _, vectors = np.linalg.eigh(covariance)
+    normal = vectors[:, 0]
+    if np.dot(normal, viewpoint - centre) < 0:  # Eq. 13
+        normal = -normal
+    return normal / np.linalg.norm(normal)

@@ -1,0 +1,248 @@
+"""The work cell: UR5e + Robotiq 2F-85 on a table, a drop bin, a fixed D435i, and the objects.
+
+The model is composed with MjSpec: the menagerie UR5e and 2F-85 (resolved by mujoco-menagerie
+through MENAGERIE_ROOT), the cell's own MJCF (`assets/ur5e_robotiq/cell.xml`: table, bin,
+lights), and one free body per scene object. The world frame is the robot base frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ssargsim.paths import CELL_ASSETS_DIR, ensure_menagerie_root
+from ssargsim.sim.camera import camera_frame_mujoco
+from ssargsim.sim.config import CellConfig
+from ssargsim.sim.objects import ObjectAsset
+
+ARM_PREFIX = "ur5e/"
+ARM_JOINTS = tuple(
+    ARM_PREFIX + name for name in ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+)
+GRIPPER_PREFIX = ARM_PREFIX + "gripper/"
+GRIPPER_ACTUATOR = GRIPPER_PREFIX + "fingers_actuator"
+TCP_SITE = "tcp"
+CAMERA_NAME = "d435i"
+OVERVIEW_CAMERA = "overview"
+TABLE_GEOM = "table"
+OBJECT_PREFIX = "object_"
+GRIPPER_OPEN_CTRL = 0.0
+GRIPPER_CLOSED_CTRL = 255.0
+TCP_OFFSET = 0.140
+"""Distance (m) from the gripper base to the TCP along the approach axis."""
+GRIPPER_MAX_WIDTH = 0.085
+"""Stroke of the 2F-85 (m)."""
+
+
+@dataclass(frozen=True)
+class PlacedObject:
+    """An object instance of a scene: its asset and its initial pose in the base frame."""
+
+    asset: ObjectAsset
+    position: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float]
+    """Orientation (w, x, y, z) of the object frame in the base frame."""
+
+
+def _load_menagerie_spec(robot: str, entry: str) -> mujoco.MjSpec:
+    ensure_menagerie_root()
+    import mujoco_menagerie
+
+    return mujoco.MjSpec.from_file(str(mujoco_menagerie.get(robot).xml(entry)))
+
+
+def _add_object(spec: mujoco.MjSpec, index: int, placed: PlacedObject, config: CellConfig) -> None:
+    """Adds one free object body `object_<index>` with a textured visual mesh and convex hulls."""
+    asset = placed.asset
+    tag = f"{OBJECT_PREFIX}{index}"
+    spec.add_mesh(name=f"{tag}_visual", file=str(asset.visual_mesh))
+    material = spec.add_material(name=f"{tag}_material", rgba=list(asset.rgba), specular=0.2)
+    if asset.texture is not None:
+        spec.add_texture(name=f"{tag}_texture", type=mujoco.mjtTexture.mjTEXTURE_2D, file=str(asset.texture))
+        material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{tag}_texture"
+        material.rgba = [1.0, 1.0, 1.0, 1.0]
+    body = spec.worldbody.add_body(name=tag, pos=list(placed.position), quat=list(placed.quaternion))
+    body.add_freejoint(name=f"{tag}_joint")
+    inertia = np.asarray(asset.inertia, dtype=float)
+    body.mass = float(asset.mass)
+    body.ipos = list(np.asarray(asset.com, dtype=float))
+    body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
+    body.explicitinertial = True
+    body.add_geom(
+        name=f"{tag}_visual",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=f"{tag}_visual",
+        material=f"{tag}_material",
+        contype=0,
+        conaffinity=0,
+        group=2,
+        density=0.0,
+    )
+    friction = [asset.friction, config.object_friction_torsional, config.object_friction_rolling]
+    for k, hull in enumerate(asset.hull_meshes):
+        spec.add_mesh(name=f"{tag}_hull{k}", file=str(hull))
+        body.add_geom(
+            name=f"{tag}_hull{k}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"{tag}_hull{k}",
+            group=3,
+            density=0.0,
+            friction=friction,
+            condim=4,
+            rgba=[0.8, 0.3, 0.3, 0.5],
+        )
+
+
+def _look_at_quat(position: Sequence[float], target: Sequence[float], up: Sequence[float]) -> np.ndarray:
+    """MuJoCo camera orientation (w, x, y, z): -z toward `target`, +y toward `up`."""
+    rotation = camera_frame_mujoco(np.asarray(position), np.asarray(target), np.asarray(up))
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rotation.reshape(-1))
+    return quat
+
+
+def build_spec(config: CellConfig, objects: Sequence[PlacedObject] = ()) -> mujoco.MjSpec:
+    """Composes the cell and the given objects into one MjSpec (not yet compiled)."""
+    spec = mujoco.MjSpec.from_file(str(CELL_ASSETS_DIR / "cell.xml"))
+    arm = _load_menagerie_spec("universal_robots_ur5e", "ur5e")
+    gripper = _load_menagerie_spec("robotiq_2f85", "2f85")
+    for key in list(arm.keys):
+        arm.delete(key)
+    for geom in gripper.geoms:
+        if geom.name.endswith(("pad1", "pad2")):
+            geom.friction = [config.pad_friction, geom.friction[1], geom.friction[2]]
+    # An attach keeps the parent's solver options (the gripper's impratio=10 would be dropped
+    # with a warning); align them here and set the cell's own options on the root below.
+    gripper.option.impratio = arm.option.impratio = spec.option.impratio
+    arm.attach(gripper, site=arm.site("attachment_site"), prefix=GRIPPER_PREFIX[len(ARM_PREFIX) :])
+    spec.attach(arm, frame=spec.worldbody.add_frame(), prefix=ARM_PREFIX)
+    spec.option.timestep = config.timestep
+    spec.option.impratio = config.impratio
+    spec.option.cone = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}[
+        config.cone
+    ]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    cam = config.camera
+    spec.visual.global_.offwidth = max(cam.width, 1280)
+    spec.visual.global_.offheight = max(cam.height, 960)
+    spec.visual.map.znear = cam.znear / spec.stat.extent if spec.stat.extent > 0 else 0.01
+
+    gripper_base = spec.body(f"{GRIPPER_PREFIX}base")
+    # TCP: midway between the finger pads (mid-stroke); z = approach, x = closing direction.
+    gripper_base.add_site(
+        name=TCP_SITE, pos=[0.0, 0.0, TCP_OFFSET], quat=[np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)],
+        size=[0.004], rgba=[1, 0, 1, 1], group=5,
+    )
+
+    (tx, ty), (hx, hy, hz) = config.table_center_xy, config.table_half_extents
+    spec.worldbody.add_geom(
+        name=TABLE_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz], pos=[tx, ty, -hz],
+        material="table", friction=[0.6, 0.005, 0.0001], condim=3,
+    )
+    _add_bin(spec, config)
+    position = np.asarray(cam.position, dtype=float)
+    camera = spec.worldbody.add_camera(
+        name=CAMERA_NAME, pos=list(position), quat=list(_look_at_quat(position, cam.look_at, cam.up_hint))
+    )
+    camera.resolution = [cam.width, cam.height]
+    camera.sensor_size = [cam.width * 1e-6, cam.height * 1e-6]  # 1 µm pixels: lengths = pixels × 1e-6
+    camera.focal_pixel = [cam.fx, cam.fy]
+    camera.principal_pixel = [cam.cx - cam.width / 2.0, cam.cy - cam.height / 2.0]
+    overview = np.asarray(config.overview_camera_pos, dtype=float)
+    spec.worldbody.add_camera(
+        name=OVERVIEW_CAMERA, pos=list(overview),
+        quat=list(_look_at_quat(overview, config.overview_look_at, (0.0, 0.0, 1.0))), fovy=45.0,
+    )
+    for index, placed in enumerate(objects, start=1):
+        _add_object(spec, index, placed, config)
+    spec.add_key(name="home", qpos=list(config.home_qpos) + [0.0] * 8, ctrl=list(config.home_qpos) + [0.0])
+    return spec
+
+
+def _add_bin(spec: mujoco.MjSpec, config: CellConfig) -> None:
+    """A open box of five thin walls on the table, outside the camera's view."""
+    (bx, by), (hx, hy, hz) = config.bin_center, config.bin_half_extents
+    wall = 0.005
+    body = spec.worldbody.add_body(name="bin", pos=[bx, by, 0.0])
+    parts = {
+        "bin_floor": ([hx + wall, hy + wall, wall / 2], [0, 0, wall / 2]),
+        "bin_wall_px": ([wall / 2, hy + wall, hz], [hx + wall / 2, 0, hz]),
+        "bin_wall_nx": ([wall / 2, hy + wall, hz], [-hx - wall / 2, 0, hz]),
+        "bin_wall_py": ([hx, wall / 2, hz], [0, hy + wall / 2, hz]),
+        "bin_wall_ny": ([hx, wall / 2, hz], [0, -hy - wall / 2, hz]),
+    }
+    for name, (size, pos) in parts.items():
+        body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size, pos=pos, material="bin")
+
+
+class Cell:
+    """A compiled cell: model, data and the ids every other module needs.
+
+    Object `k` (1-based, its id in segmentation images) is the body `object_<k>`.
+    """
+
+    def __init__(self, config: CellConfig, objects: Sequence[PlacedObject] = ()) -> None:
+        self.config = config
+        self.objects = tuple(objects)
+        self.spec = build_spec(config, objects)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.arm_joint_ids = np.array([m.joint(n).id for n in ARM_JOINTS])
+        self.arm_qpos_adr = m.jnt_qposadr[self.arm_joint_ids]
+        self.arm_dof_adr = m.jnt_dofadr[self.arm_joint_ids]
+        self.arm_actuator_ids = np.array([m.actuator(n).id for n in ARM_JOINTS])
+        self.gripper_actuator_id = m.actuator(GRIPPER_ACTUATOR).id
+        self.tcp_site_id = m.site(TCP_SITE).id
+        self.camera_id = m.camera(CAMERA_NAME).id
+        self.table_geom_id = m.geom(TABLE_GEOM).id
+        self.object_body_ids = np.array([m.body(f"{OBJECT_PREFIX}{k}").id for k in range(1, len(self.objects) + 1)])
+        self.object_qpos_adr = np.array(
+            [m.jnt_qposadr[m.body_jntadr[b]] for b in self.object_body_ids], dtype=int
+        )
+        self.object_dof_adr = np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in self.object_body_ids], dtype=int)
+        # Geom id -> object id (1..N), 0 for everything else (segmentation ground truth).
+        self.geom_object_id = np.zeros(m.ngeom, dtype=np.int32)
+        body_to_object = {int(b): k for k, b in enumerate(self.object_body_ids, start=1)}
+        for g in range(m.ngeom):
+            self.geom_object_id[g] = body_to_object.get(int(m.geom_bodyid[g]), 0)
+        gripper_root = m.body(f"{GRIPPER_PREFIX}base_mount").id
+        arm_root = m.body(ARM_PREFIX + "base").id
+        self.robot_body_ids = np.array(
+            [b for b in range(m.nbody) if _has_ancestor(m, b, arm_root) or _has_ancestor(m, b, gripper_root)]
+        )
+        self.gripper_body_ids = np.array([b for b in range(m.nbody) if _has_ancestor(m, b, gripper_root)])
+        self.reset_home()
+
+    def reset_home(self) -> None:
+        """Arm at the home keyframe, gripper open, objects at their initial poses."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        mujoco.mj_forward(self.model, self.data)
+
+    def object_poses(self) -> np.ndarray:
+        """(N, 7) object poses [x, y, z, qw, qx, qy, qz] in the base frame."""
+        adr = self.object_qpos_adr[:, None] + np.arange(7)[None, :]
+        return self.data.qpos[adr].copy() if len(self.objects) else np.zeros((0, 7))
+
+    def set_object_poses(self, poses: np.ndarray) -> None:
+        """Sets object poses (N, 7) and zeroes their velocities."""
+        for k, adr in enumerate(self.object_qpos_adr):
+            self.data.qpos[adr : adr + 7] = poses[k]
+            self.data.qvel[self.object_dof_adr[k] : self.object_dof_adr[k] + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def in_workspace(self, position: np.ndarray, margin: float = 0.05) -> bool:
+        """True if a base-frame point lies over the table region of the workspace (+ margin, m)."""
+        (cx, cy), (hx, hy) = self.config.workspace_center, self.config.workspace_half_extents
+        return bool(abs(position[0] - cx) <= hx + margin and abs(position[1] - cy) <= hy + margin)
+
+
+def _has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+    while body > 0:
+        if body == ancestor:
+            return True
+        body = int(model.body_parentid[body])
+    return False

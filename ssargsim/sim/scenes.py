@@ -1,0 +1,425 @@
+"""Seeded generation of adjacent and stacked piles, and their exact JSON replay.
+
+Adjacent: every object in a stable resting pose on the table, each within 1 cm of a neighbour,
+no two overlapping in the top view. Stacked: a base layer packed like an adjacent scene, the rest
+dropped onto it, so that at least 30 % of the objects rest on other objects. Both settle under
+physics until at rest. A try that fails a check (an object left the workspace, the statistics do
+not hold) is repeated with a seed derived from (seed, round, try); it is never silently dropped.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import mujoco
+import numpy as np
+import trimesh
+
+from ssargsim.errors import PhysicsError, SceneGenerationError
+from ssargsim.geometry import quat_to_matrix, matrix_to_quat
+from ssargsim.sim.cell import Cell, PlacedObject
+from ssargsim.sim.config import CellConfig
+from ssargsim.sim.objects import ObjectAsset, ObjectLibrary
+from ssargsim.sim.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class GenerationConfig:
+    """Parameters of the pile generator (metres, seconds)."""
+
+    grid_resolution: float = 0.002
+    """Cell size of the top-view occupancy grid."""
+    adjacent_gap: float = 0.004
+    """Largest planned gap between a new object and the pile (the check allows 1 cm)."""
+    neighbour_distance: float = 0.01
+    """Adjacent check: every object has a neighbour within this distance."""
+    overlap_tolerance: float = 0.05
+    """Adjacent check: largest top-view overlap, as a fraction of the smaller footprint."""
+    stacked_fraction: float = 0.30
+    """Stacked check: least fraction of objects resting on other objects."""
+    stacked_base_fraction: float = 0.5
+    """Fraction of a stacked pile's objects laid out as the base layer."""
+    drop_clearance: float = 0.01
+    """Height above the pile from which upper objects are released."""
+    settle_max_time: float = 3.0
+    settle_min_time: float = 0.4
+    rest_linear_speed: float = 0.01
+    rest_angular_speed: float = 0.15
+    max_tries: int = 12
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One object of a generated scene; `id` is its value in segmentation images."""
+
+    id: int
+    name: str
+    split: str
+    pose: tuple[float, ...]
+    """[x, y, z, qw, qx, qy, qz] of the object frame in the base frame (m)."""
+    extents: tuple[float, float, float]
+    on_table: bool
+    resting_on: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A settled pile: enough to rebuild the cell exactly (`build_cell`)."""
+
+    scenario: str
+    round: int
+    seed: int
+    arrangement: str
+    objects: tuple[SceneObject, ...]
+    tries: int = 1
+    extra_objects: tuple[str, ...] = ()
+    stats: dict = field(default_factory=dict, compare=False)
+
+    def to_dict(self) -> dict:
+        return {
+            "scenario": self.scenario, "round": self.round, "seed": self.seed,
+            "arrangement": self.arrangement, "tries": self.tries,
+            "extra_objects": list(self.extra_objects), "stats": self.stats,
+            "objects": [
+                {
+                    "id": o.id, "name": o.name, "split": o.split, "pose": list(o.pose),
+                    "extents": list(o.extents), "on_table": o.on_table, "resting_on": list(o.resting_on),
+                }
+                for o in self.objects
+            ],
+        }
+
+    @staticmethod
+    def from_dict(d: dict) -> "Scene":
+        return Scene(
+            scenario=d["scenario"], round=int(d["round"]), seed=int(d["seed"]), arrangement=d["arrangement"],
+            tries=int(d.get("tries", 1)), extra_objects=tuple(d.get("extra_objects", ())),
+            stats=dict(d.get("stats", {})),
+            objects=tuple(
+                SceneObject(
+                    id=int(o["id"]), name=o["name"], split=o["split"], pose=tuple(float(v) for v in o["pose"]),
+                    extents=tuple(float(v) for v in o["extents"]), on_table=bool(o["on_table"]),
+                    resting_on=tuple(o["resting_on"]),
+                )
+                for o in d["objects"]
+            ),
+        )
+
+    def save(self, path: Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+
+    @staticmethod
+    def load(path: Path) -> "Scene":
+        return Scene.from_dict(json.loads(Path(path).read_text()))
+
+
+def build_cell(scene: Scene, library: ObjectLibrary, config: CellConfig = CellConfig()) -> Cell:
+    """The cell with the scene's objects at their recorded poses, at rest, arm at home."""
+    placed = [
+        PlacedObject(library.get(o.name), tuple(o.pose[:3]), tuple(o.pose[3:])) for o in scene.objects
+    ]
+    return Cell(config, placed)
+
+
+@functools.lru_cache(maxsize=512)
+def _hull_vertices(asset: ObjectAsset) -> np.ndarray:
+    """All convex-hull vertices of an object, object frame (m)."""
+    points = [np.asarray(trimesh.load(str(h), force="mesh").vertices) for h in asset.hull_meshes]
+    return np.concatenate(points, axis=0)
+
+
+def _round_seed(seed: int, round_index: int, attempt: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence([seed, round_index, attempt]))
+
+
+class _TopView:
+    """Occupancy and height map of the workspace in the top view (grid cells of `res` metres)."""
+
+    def __init__(self, config: CellConfig, res: float):
+        (cx, cy), (hx, hy) = config.workspace_center, config.workspace_half_extents
+        self.origin = np.array([cx - hx, cy - hy])
+        self.res = res
+        self.shape = (int(round(2 * hy / res)), int(round(2 * hx / res)))  # rows = y, cols = x
+        self.occupancy = np.zeros(self.shape, dtype=np.uint8)
+        self.height = np.zeros(self.shape, dtype=np.float32)
+
+    def footprint(self, points_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Mask of the convex footprint of points (relative to their placement point) and its offset."""
+        cells = np.round(points_xy / self.res).astype(np.int32)
+        lo = cells.min(axis=0)
+        size = cells.max(axis=0) - lo + 1
+        mask = np.zeros((size[1], size[0]), dtype=np.uint8)
+        hull = cv2.convexHull((cells - lo).reshape(-1, 1, 2))
+        cv2.fillConvexPoly(mask, hull, 1)
+        return mask, lo
+
+    def valid_positions(self, mask: np.ndarray, gap_cells: int, require_contact: bool) -> np.ndarray:
+        """Boolean map of anchor cells (footprint top-left) where the footprint fits, near the pile."""
+        h, w = mask.shape
+        if h >= self.shape[0] or w >= self.shape[1]:
+            return np.zeros((0, 0), dtype=bool)
+        kernel = mask.astype(np.float32)
+        occ = self.occupancy.astype(np.float32)
+        overlap = cv2.filter2D(occ, -1, kernel, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT)
+        fits = overlap[: self.shape[0] - h + 1, : self.shape[1] - w + 1] < 0.5
+        if not require_contact:
+            return fits
+        near_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * gap_cells + 1, 2 * gap_cells + 1))
+        near = cv2.dilate(self.occupancy, near_k).astype(np.float32)
+        touch = cv2.filter2D(near, -1, kernel, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT)
+        return fits & (touch[: self.shape[0] - h + 1, : self.shape[1] - w + 1] > 0.5)
+
+    def stamp(self, mask: np.ndarray, anchor: tuple[int, int], top: float) -> None:
+        r, c = anchor
+        h, w = mask.shape
+        region = self.occupancy[r : r + h, c : c + w]
+        region |= mask
+        heights = self.height[r : r + h, c : c + w]
+        np.maximum(heights, np.where(mask > 0, top, 0.0).astype(np.float32), out=heights)
+
+    def max_height(self, mask: np.ndarray, anchor: tuple[int, int]) -> float:
+        r, c = anchor
+        h, w = mask.shape
+        return float(np.max(np.where(mask > 0, self.height[r : r + h, c : c + w], 0.0)))
+
+    def cell_to_xy(self, anchor: tuple[int, int], lo: np.ndarray) -> np.ndarray:
+        """World xy of the placement point for a footprint whose top-left cell is `anchor`."""
+        r, c = anchor
+        return self.origin + (np.array([c, r]) - lo) * self.res
+
+
+def _oriented(asset: ObjectAsset, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A stable resting orientation with a random yaw; returns (rotation, rotated hull vertices)."""
+    quats = np.array([q for q, _ in asset.stable_poses], dtype=float)
+    probs = np.array([p for _, p in asset.stable_poses], dtype=float)
+    k = rng.choice(len(quats), p=probs / probs.sum())
+    yaw = rng.uniform(-np.pi, np.pi)
+    rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+    rotation = rz @ quat_to_matrix(quats[k])
+    return rotation, _hull_vertices(asset) @ rotation.T
+
+
+def _layout(
+    assets: Sequence[ObjectAsset],
+    arrangement: str,
+    rng: np.random.Generator,
+    cell_config: CellConfig,
+    config: GenerationConfig,
+) -> list[PlacedObject]:
+    """Initial (pre-physics) poses: packed base layer, then, if stacked, objects dropped on it."""
+    view = _TopView(cell_config, config.grid_resolution)
+    gap_cells = max(1, int(round(config.adjacent_gap / config.grid_resolution)))
+    n_base = len(assets) if arrangement == "adjacent" else max(1, int(round(len(assets) * config.stacked_base_fraction)))
+    placed: list[PlacedObject] = []
+    for index, asset in enumerate(assets):
+        rotation, verts = _oriented(asset, rng)
+        mask, lo = view.footprint(verts[:, :2])
+        if index < n_base:
+            valid = view.valid_positions(mask, gap_cells, require_contact=index > 0)
+            if index == 0 and valid.size:
+                # Start near the middle so the pile has room to grow in every direction.
+                rows, cols = valid.shape
+                centre = np.zeros_like(valid)
+                centre[rows // 3 : 2 * rows // 3 + 1, cols // 3 : 2 * cols // 3 + 1] = True
+                valid &= centre
+            candidates = np.argwhere(valid) if valid.size else np.zeros((0, 2))
+            if len(candidates) == 0:
+                raise SceneGenerationError(
+                    f"no room for {asset.name} next to the pile: the workspace cannot hold these objects"
+                )
+            anchor = tuple(candidates[rng.integers(len(candidates))])
+            base_z = 0.0
+        else:
+            # Drop onto the pile: anchor over an occupied cell, footprint inside the workspace.
+            fits = view.valid_positions(mask, gap_cells, require_contact=False)
+            h, w = mask.shape
+            occ_region = view.occupancy[: view.shape[0] - h + 1, : view.shape[1] - w + 1]
+            centre_occ = np.zeros_like(occ_region, dtype=bool)
+            centre_occ |= view.occupancy[h // 2 : h // 2 + occ_region.shape[0], w // 2 : w // 2 + occ_region.shape[1]] > 0
+            candidates = np.argwhere(centre_occ & ~fits)
+            if len(candidates) == 0:
+                raise SceneGenerationError(f"no place on the pile for {asset.name}")
+            anchor = tuple(candidates[rng.integers(len(candidates))])
+            base_z = view.max_height(mask, anchor) + config.drop_clearance
+        xy = view.cell_to_xy(anchor, lo)
+        z = base_z - verts[:, 2].min() + 0.001
+        view.stamp(mask, anchor, base_z + float(np.ptp(verts[:, 2])))
+        placed.append(PlacedObject(asset, (float(xy[0]), float(xy[1]), float(z)), tuple(matrix_to_quat(rotation))))
+    return placed
+
+
+def settle(cell: Cell, config: GenerationConfig) -> float:
+    """Steps physics until every object is at rest (or the time limit); returns sim seconds."""
+    m, d = cell.model, cell.data
+    steps_min = int(config.settle_min_time / m.opt.timestep)
+    steps_max = int(config.settle_max_time / m.opt.timestep)
+    check_every = max(1, int(0.05 / m.opt.timestep))
+    calm = 0
+    for step in range(1, steps_max + 1):
+        mujoco.mj_step(m, d)
+        if step % check_every:
+            continue
+        if not np.all(np.isfinite(d.qpos)):
+            raise PhysicsError("NaN in the simulation while settling the pile")
+        vel = d.qvel[cell.object_dof_adr[:, None] + np.arange(6)[None, :]]
+        at_rest = np.all(np.linalg.norm(vel[:, :3], axis=1) < config.rest_linear_speed) and np.all(
+            np.linalg.norm(vel[:, 3:], axis=1) < config.rest_angular_speed
+        )
+        calm = calm + 1 if at_rest else 0
+        if step >= steps_min and calm >= 4:
+            return step * m.opt.timestep
+    return steps_max * m.opt.timestep
+
+
+def contact_graph(cell: Cell) -> tuple[np.ndarray, dict[int, set[int]], dict[int, set[int]]]:
+    """Who touches what: (on_table[N] bool, resting_on {id: ids below}, touching {id: ids})."""
+    m, d = cell.model, cell.data
+    n = len(cell.objects)
+    on_table = np.zeros(n + 1, dtype=bool)
+    below: dict[int, set[int]] = {k: set() for k in range(1, n + 1)}
+    touching: dict[int, set[int]] = {k: set() for k in range(1, n + 1)}
+    for contact in d.contact[: d.ncon]:
+        a, b = cell.geom_object_id[contact.geom1], cell.geom_object_id[contact.geom2]
+        if a and b and a != b:
+            touching[a].add(b)
+            touching[b].add(a)
+            za = d.xipos[cell.object_body_ids[a - 1], 2]
+            zb = d.xipos[cell.object_body_ids[b - 1], 2]
+            upper, lower = (a, b) if za > zb else (b, a)
+            if abs(contact.frame[2]) > 0.3 and contact.pos[2] < d.xipos[cell.object_body_ids[upper - 1], 2]:
+                below[upper].add(lower)
+        elif a or b:
+            other = contact.geom2 if a else contact.geom1
+            if other == cell.table_geom_id:
+                on_table[a or b] = True
+    return on_table[1:], below, touching
+
+
+def neighbour_distances(cell: Cell, distmax: float = 0.05) -> np.ndarray:
+    """For each object, the distance (m) to its nearest other object (hull to hull), capped at distmax."""
+    m, d = cell.model, cell.data
+    n = len(cell.objects)
+    geoms = [np.flatnonzero((cell.geom_object_id == k) & (m.geom_contype > 0)) for k in range(1, n + 1)]
+    nearest = np.full(n, distmax)
+    fromto = np.zeros(6)
+    for i in range(n):
+        for j in range(i + 1, n):
+            best = distmax
+            for gi in geoms[i]:
+                for gj in geoms[j]:
+                    best = min(best, mujoco.mj_geomDistance(m, d, int(gi), int(gj), distmax, fromto))
+            nearest[i] = min(nearest[i], best)
+            nearest[j] = min(nearest[j], best)
+    return nearest
+
+
+def _top_view_overlap(cell: Cell, res: float) -> float:
+    """Largest pairwise top-view overlap, as a fraction of the smaller of the two footprints."""
+    view = _TopView(cell.config, res)
+    masks = []
+    for k, body in enumerate(cell.object_body_ids):
+        verts = _hull_vertices(cell.objects[k].asset) @ cell.data.xmat[body].reshape(3, 3).T + cell.data.xpos[body]
+        mask = np.zeros((view.shape[0] + 200, view.shape[1] + 200), dtype=np.uint8)
+        pts = np.round((verts[:, :2] - view.origin) / res).astype(np.int32) + 100
+        cv2.fillConvexPoly(mask, cv2.convexHull(pts.reshape(-1, 1, 2)), 1)
+        masks.append(mask.astype(bool))
+    worst = 0.0
+    for i in range(len(masks)):
+        for j in range(i + 1, len(masks)):
+            inter = np.count_nonzero(masks[i] & masks[j])
+            if inter:
+                worst = max(worst, inter / max(1, min(masks[i].sum(), masks[j].sum())))
+    return worst
+
+
+def _check(cell: Cell, arrangement: str, config: GenerationConfig) -> tuple[str | None, dict]:
+    """Why a settled try is rejected (None if accepted), and its statistics."""
+    poses = cell.object_poses()
+    for k, pose in enumerate(poses):
+        if pose[2] < -0.02 or not cell.in_workspace(pose[:3], margin=0.0):
+            return f"object {cell.objects[k].asset.name} left the workspace", {}
+    on_table, below, _ = contact_graph(cell)
+    stacked = sum(1 for k in below if below[k])
+    stats = {"resting_on_others": stacked, "fraction_on_others": stacked / len(poses), "on_table": int(on_table.sum())}
+    if arrangement == "adjacent":
+        nearest = neighbour_distances(cell, distmax=0.05)
+        overlap = _top_view_overlap(cell, config.grid_resolution)
+        stats |= {"max_neighbour_distance_m": float(nearest.max()) if len(nearest) > 1 else 0.0, "max_overlap": overlap}
+        if not on_table.all():
+            return "an object is not on the table", stats
+        if len(poses) > 1 and nearest.max() > config.neighbour_distance:
+            return f"an object has no neighbour within {config.neighbour_distance} m", stats
+        if overlap > config.overlap_tolerance:
+            return "two objects overlap in the top view", stats
+    elif stacked / len(poses) < config.stacked_fraction:
+        return f"only {stacked} of {len(poses)} objects rest on others", stats
+    return None, stats
+
+
+def scene_from_cell(cell: Cell, scenario: str, round_index: int, seed: int, arrangement: str, tries: int,
+                    extra_objects: tuple[str, ...] = (), stats: dict | None = None) -> Scene:
+    """Records the current object poses and contacts of a cell as a Scene."""
+    poses = cell.object_poses()
+    on_table, below, _ = contact_graph(cell)
+    names = [p.asset.name for p in cell.objects]
+    objects = tuple(
+        SceneObject(
+            id=k + 1, name=p.asset.name, split=p.asset.split, pose=tuple(float(v) for v in poses[k]),
+            extents=tuple(float(v) for v in p.asset.extents), on_table=bool(on_table[k]),
+            resting_on=tuple(sorted(names[j - 1] for j in below[k + 1])),
+        )
+        for k, p in enumerate(cell.objects)
+    )
+    return Scene(scenario, round_index, seed, arrangement, objects, tries, extra_objects, stats or {})
+
+
+def generate_scene(
+    scenario: Scenario,
+    round_index: int,
+    library: ObjectLibrary,
+    seed: int | None = None,
+    cell_config: CellConfig = CellConfig(),
+    config: GenerationConfig = GenerationConfig(),
+) -> Scene:
+    """The settled pile of round `round_index` of a scenario; same inputs -> identical scene."""
+    seed = scenario.seed if seed is None else seed
+    count = scenario.count(round_index)
+    pool = list(scenario.objects) if scenario.objects else library.names(scenario.split)
+    if count > len(pool):
+        raise SceneGenerationError(
+            f"scenario {scenario.name!r} asks for {count} objects but only {len(pool)} are available "
+            f"({scenario.split or 'listed objects'})"
+        )
+    reasons = []
+    for attempt in range(config.max_tries):
+        rng = _round_seed(seed, round_index, attempt)
+        names = [pool[i] for i in rng.choice(len(pool), size=count, replace=False)]
+        assets = [library.get(name) for name in names]
+        try:
+            placed = _layout(assets, scenario.arrangement, rng, cell_config, config)
+        except SceneGenerationError as error:
+            reasons.append(str(error))
+            continue
+        cell = Cell(cell_config, placed)
+        try:
+            settle_time = settle(cell, config)
+        except PhysicsError as error:
+            reasons.append(str(error))
+            continue
+        reason, stats = _check(cell, scenario.arrangement, config)
+        if reason is None:
+            stats["settle_time_s"] = settle_time
+            return scene_from_cell(
+                cell, scenario.name, round_index, seed, scenario.arrangement, attempt + 1,
+                scenario.extra_objects, stats,
+            )
+        reasons.append(reason)
+    raise SceneGenerationError(
+        f"could not generate round {round_index} of {scenario.name!r} (seed {seed}) in {config.max_tries} "
+        f"tries: {'; '.join(reasons[-4:])}. Fewer or smaller objects, or a larger workspace, would fit."
+    )
