@@ -133,7 +133,8 @@ class CameraRig:
         buffer = np.empty((self.config.height, self.config.width), dtype=np.float32)
         mujoco.mjr_readPixels(rgb, buffer, self._rect, self._context)
         depth = np.flipud(linearize_depth(buffer, self._znear, self._zfar)).astype(np.float32)
-        depth[(depth < self.config.min_range) | (depth > self.config.max_range)] = 0.0
+        noise = self.config.noise
+        depth[(depth < noise.min_range_m) | (depth > noise.max_range_m)] = 0.0
         return np.ascontiguousarray(np.flipud(rgb)), np.ascontiguousarray(depth)
 
     def render_segmentation(self, data: mujoco.MjData) -> np.ndarray:

@@ -29,8 +29,6 @@ class CameraConfig:
     """Base-frame direction that appears *up* in the image (toward the robot)."""
     znear: float = 0.05
     zfar: float = 12.0
-    min_range: float = 0.2
-    max_range: float = 10.0
     depth_frames: int = 5
     """Frames averaged by the robust depth of paper Eq. 1 (captured at 30 Hz)."""
     median_kernel: int = 5

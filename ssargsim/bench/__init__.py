@@ -1,0 +1,1 @@
+"""Benchmark bookkeeping: attempt outcomes, completion and declutter rates, result tables."""

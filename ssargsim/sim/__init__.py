@@ -1,0 +1,1 @@
+"""Simulation assets and models: the object library (`objects`) and its adversarial meshes."""
