@@ -127,10 +127,14 @@ def build_cell(scene: Scene, library: ObjectLibrary, config: CellConfig = CellCo
 
 
 @functools.lru_cache(maxsize=512)
+def _hull_file_vertices(hull_meshes: tuple[Path, ...]) -> np.ndarray:
+    points = [np.asarray(trimesh.load(str(h), force="mesh").vertices) for h in hull_meshes]
+    return np.concatenate(points, axis=0)
+
+
 def _hull_vertices(asset: ObjectAsset) -> np.ndarray:
     """All convex-hull vertices of an object, object frame (m)."""
-    points = [np.asarray(trimesh.load(str(h), force="mesh").vertices) for h in asset.hull_meshes]
-    return np.concatenate(points, axis=0)
+    return _hull_file_vertices(tuple(asset.hull_meshes))
 
 
 def _round_seed(seed: int, round_index: int, attempt: int) -> np.random.Generator:
