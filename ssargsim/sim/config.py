@@ -44,7 +44,7 @@ class CellConfig:
     table_center_xy: tuple[float, float] = (0.35, 0.0)
     workspace_center: tuple[float, float] = (0.50, 0.0)
     """Centre of the region where piles are built (base frame, m)."""
-    workspace_half_extents: tuple[float, float] = (0.17, 0.22)
+    workspace_half_extents: tuple[float, float] = (0.20, 0.26)
     """Half sizes of the pile region along x and y (m); objects outside it are 'lost'."""
     bin_center: tuple[float, float] = (0.05, 0.50)
     bin_half_extents: tuple[float, float, float] = (0.12, 0.12, 0.06)
@@ -56,9 +56,9 @@ class CellConfig:
     """Friction-to-normal impedance ratio; the 2F-85 needs it high (the attach drops its own)."""
     cone: str = "elliptic"
     object_friction_torsional: float = 0.01
-    object_friction_rolling: float = 0.0005
+    object_friction_rolling: float = 0.002
     pad_friction: float = 1.2
     """Sliding friction of the silicone finger pads."""
     camera: CameraConfig = field(default_factory=CameraConfig)
-    overview_camera_pos: tuple[float, float, float] = (1.45, -1.0, 0.95)
-    overview_look_at: tuple[float, float, float] = (0.35, 0.05, 0.1)
+    overview_camera_pos: tuple[float, float, float] = (1.25, -0.75, 0.8)
+    overview_look_at: tuple[float, float, float] = (0.35, 0.1, 0.05)

@@ -34,7 +34,7 @@ class GenerationConfig:
 
     grid_resolution: float = 0.002
     """Cell size of the top-view occupancy grid."""
-    adjacent_gap: float = 0.004
+    adjacent_gap: float = 0.002
     """Largest planned gap between a new object and the pile (the check allows 1 cm)."""
     neighbour_distance: float = 0.01
     """Adjacent check: every object has a neighbour within this distance."""
@@ -44,6 +44,8 @@ class GenerationConfig:
     """Stacked check: least fraction of objects resting on other objects."""
     stacked_base_fraction: float = 0.5
     """Fraction of a stacked pile's objects laid out as the base layer."""
+    drop_support: float = 0.6
+    """Least fraction of a dropped object's footprint that lies over the pile."""
     drop_clearance: float = 0.01
     """Height above the pile from which upper objects are released."""
     settle_max_time: float = 3.0
@@ -51,6 +53,10 @@ class GenerationConfig:
     rest_linear_speed: float = 0.01
     rest_angular_speed: float = 0.15
     max_tries: int = 12
+    orientation_tries: int = 8
+    """Resting orientations (and yaws) tried for an object before a try is given up."""
+    packing_jitter: float = 0.03
+    """Randomness (m) in choosing how close to the pile centre a base-layer object goes."""
 
 
 @dataclass(frozen=True)
@@ -208,6 +214,40 @@ def _oriented(asset: ObjectAsset, rng: np.random.Generator) -> tuple[np.ndarray,
     return rotation, _hull_vertices(asset) @ rotation.T
 
 
+def _base_anchor(
+    view: "_TopView", mask: np.ndarray, gap_cells: int, first: bool, rng: np.random.Generator, config: GenerationConfig
+) -> tuple[int, int] | None:
+    """Top-left cell of a footprint on the table, touching the pile, as close to its centre as can be."""
+    valid = view.valid_positions(mask, gap_cells, require_contact=not first)
+    candidates = np.argwhere(valid) if valid.size else np.zeros((0, 2), dtype=int)
+    if len(candidates) == 0:
+        return None
+    h, w = mask.shape
+    centres = candidates + np.array([h / 2.0, w / 2.0])
+    target = np.array(view.shape) / 2.0 if first else np.argwhere(view.occupancy > 0).mean(axis=0)
+    spread = config.packing_jitter / view.res
+    score = np.linalg.norm(centres - target, axis=1) + rng.uniform(0.0, spread, size=len(centres))
+    return tuple(int(v) for v in candidates[np.argmin(score)])
+
+
+def _drop_anchor(
+    view: "_TopView", mask: np.ndarray, gap_cells: int, rng: np.random.Generator, min_support: float
+) -> tuple[int, int] | None:
+    """Top-left cell of a footprint inside the workspace, its centre and most of it over the pile."""
+    fits = view.valid_positions(mask, gap_cells, require_contact=False)
+    if fits.size == 0:
+        return None
+    h, w = mask.shape
+    over_pile = view.occupancy[h // 2 : h // 2 + fits.shape[0], w // 2 : w // 2 + fits.shape[1]] > 0
+    covered = cv2.filter2D(view.occupancy.astype(np.float32), -1, mask.astype(np.float32), anchor=(0, 0),
+                           borderType=cv2.BORDER_CONSTANT)[: fits.shape[0], : fits.shape[1]]
+    supported = covered >= min_support * float(mask.sum())
+    candidates = np.argwhere(over_pile & ~fits & supported)
+    if len(candidates) == 0:
+        return None
+    return tuple(int(v) for v in candidates[rng.integers(len(candidates))])
+
+
 def _layout(
     assets: Sequence[ObjectAsset],
     arrangement: str,
@@ -219,37 +259,28 @@ def _layout(
     view = _TopView(cell_config, config.grid_resolution)
     gap_cells = max(1, int(round(config.adjacent_gap / config.grid_resolution)))
     n_base = len(assets) if arrangement == "adjacent" else max(1, int(round(len(assets) * config.stacked_base_fraction)))
+    # Largest footprints first (a jittered order): they need the room, and small objects then fill
+    # the gaps or, in a stacked pile, land on them.
+    areas = [float(a.extents[0] * a.extents[1] + a.extents[0] * a.extents[2] + a.extents[1] * a.extents[2]) for a in assets]
+    order = np.argsort([-area * rng.uniform(0.8, 1.25) for area in areas], kind="stable")
     placed: list[PlacedObject] = []
-    for index, asset in enumerate(assets):
-        rotation, verts = _oriented(asset, rng)
-        mask, lo = view.footprint(verts[:, :2])
-        if index < n_base:
-            valid = view.valid_positions(mask, gap_cells, require_contact=index > 0)
-            if index == 0 and valid.size:
-                # Start near the middle so the pile has room to grow in every direction.
-                rows, cols = valid.shape
-                centre = np.zeros_like(valid)
-                centre[rows // 3 : 2 * rows // 3 + 1, cols // 3 : 2 * cols // 3 + 1] = True
-                valid &= centre
-            candidates = np.argwhere(valid) if valid.size else np.zeros((0, 2))
-            if len(candidates) == 0:
-                raise SceneGenerationError(
-                    f"no room for {asset.name} next to the pile: the workspace cannot hold these objects"
-                )
-            anchor = tuple(candidates[rng.integers(len(candidates))])
-            base_z = 0.0
+    for index, asset in enumerate(assets[i] for i in order):
+        for _ in range(config.orientation_tries):
+            rotation, verts = _oriented(asset, rng)
+            mask, lo = view.footprint(verts[:, :2])
+            anchor = (
+                _base_anchor(view, mask, gap_cells, index == 0, rng, config)
+                if index < n_base
+                else _drop_anchor(view, mask, gap_cells, rng, config.drop_support)
+            )
+            if anchor is not None:
+                break
         else:
-            # Drop onto the pile: anchor over an occupied cell, footprint inside the workspace.
-            fits = view.valid_positions(mask, gap_cells, require_contact=False)
-            h, w = mask.shape
-            occ_region = view.occupancy[: view.shape[0] - h + 1, : view.shape[1] - w + 1]
-            centre_occ = np.zeros_like(occ_region, dtype=bool)
-            centre_occ |= view.occupancy[h // 2 : h // 2 + occ_region.shape[0], w // 2 : w // 2 + occ_region.shape[1]] > 0
-            candidates = np.argwhere(centre_occ & ~fits)
-            if len(candidates) == 0:
-                raise SceneGenerationError(f"no place on the pile for {asset.name}")
-            anchor = tuple(candidates[rng.integers(len(candidates))])
-            base_z = view.max_height(mask, anchor) + config.drop_clearance
+            where = "next to" if index < n_base else "on"
+            raise SceneGenerationError(
+                f"no room for {asset.name} {where} the pile: the workspace cannot hold these objects"
+            )
+        base_z = 0.0 if index < n_base else view.max_height(mask, anchor) + config.drop_clearance
         xy = view.cell_to_xy(anchor, lo)
         z = base_z - verts[:, 2].min() + 0.001
         view.stamp(mask, anchor, base_z + float(np.ptp(verts[:, 2])))
