@@ -91,7 +91,7 @@ def _add_object(spec: mujoco.MjSpec, index: int, placed: PlacedObject, config: C
             group=3,
             density=0.0,
             friction=friction,
-            condim=4,
+            condim=3,  # torsional friction comes from the pads (condim 4) where it matters
             rgba=[0.8, 0.3, 0.3, 0.5],
         )
 
@@ -128,6 +128,7 @@ def build_spec(config: CellConfig, objects: Sequence[PlacedObject] = ()) -> mujo
     cam = config.camera
     spec.visual.global_.offwidth = max(cam.width, 1280)
     spec.visual.global_.offheight = max(cam.height, 960)
+    spec.visual.quality.offsamples = config.render_samples
     spec.visual.map.znear = cam.znear / spec.stat.extent if spec.stat.extent > 0 else 0.01
 
     gripper_base = spec.body(f"{GRIPPER_PREFIX}base")
@@ -166,9 +167,10 @@ def _add_bin(spec: mujoco.MjSpec, config: CellConfig) -> None:
     """A open box of five thin walls on the table, outside the camera's view."""
     (bx, by), (hx, hy, hz) = config.bin_center, config.bin_half_extents
     wall = 0.005
+    floor = 0.025  # sunk into the table below its 5 mm top: dropped objects cannot tunnel through it
     body = spec.worldbody.add_body(name="bin", pos=[bx, by, 0.0])
     parts = {
-        "bin_floor": ([hx + wall, hy + wall, wall / 2], [0, 0, wall / 2]),
+        "bin_floor": ([hx + wall, hy + wall, floor / 2], [0, 0, wall - floor / 2]),
         "bin_wall_px": ([wall / 2, hy + wall, hz], [hx + wall / 2, 0, hz]),
         "bin_wall_nx": ([wall / 2, hy + wall, hz], [-hx - wall / 2, 0, hz]),
         "bin_wall_py": ([hx, wall / 2, hz], [0, hy + wall / 2, hz]),

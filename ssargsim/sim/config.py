@@ -59,6 +59,8 @@ class CellConfig:
     object_friction_rolling: float = 0.002
     pad_friction: float = 1.2
     """Sliding friction of the silicone finger pads."""
+    render_samples: int = 0
+    """Offscreen multisampling; 0 keeps depth and segmentation edges exact (and renders faster)."""
     camera: CameraConfig = field(default_factory=CameraConfig)
     overview_camera_pos: tuple[float, float, float] = (1.25, -0.75, 0.8)
     overview_look_at: tuple[float, float, float] = (0.35, 0.1, 0.05)

@@ -1,0 +1,175 @@
+"""The cell, the camera and the pile generator: geometry, statistics, determinism and errors."""
+
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from ssargsim.errors import SceneGenerationError
+from ssargsim.sim.camera import CameraRig, backproject, transform_points
+from ssargsim.sim.cell import CAMERA_NAME, Cell
+from ssargsim.sim.config import CellConfig
+from ssargsim.sim.objects import ObjectLibrary
+from ssargsim.sim.scenario import Scenario, load_scenario
+from ssargsim.sim.scenes import Scene, build_cell, contact_graph, generate_scene, neighbour_distances
+
+
+@pytest.fixture(scope="module")
+def library():
+    return ObjectLibrary.load()
+
+
+def _small(name: str, count: int) -> Scenario:
+    return replace(load_scenario(name), counts=(count,))
+
+
+@pytest.fixture(scope="module")
+def stacked_scene(library):
+    return generate_scene(_small("similar-stacked", 8), 0, library)
+
+
+@pytest.fixture(scope="module")
+def stacked_capture(library, stacked_scene):
+    cell = build_cell(stacked_scene, library)
+    rig = CameraRig(cell.model, cell.camera_id, cell.config.camera, cell.geom_object_id)
+    capture = rig.capture(cell.data, np.random.default_rng(0))
+    rig.close()
+    return cell, capture
+
+
+def test_cell_solver_options_and_home():
+    cell = Cell(CellConfig())
+    m = cell.model
+    assert m.opt.impratio == pytest.approx(10.0)  # the attach would have dropped the gripper's
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    np.testing.assert_allclose(cell.data.qpos[cell.arm_qpos_adr], CellConfig().home_qpos)
+    # The TCP sits between the finger pads, the gripper pointing down at home.
+    tcp_z = cell.data.site_xmat[cell.tcp_site_id].reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(tcp_z, [0, 0, -1], atol=1e-3)
+
+
+def test_intrinsics_match_the_render():
+    """A point projected with K lands where MuJoCo renders it (segmentation centroid)."""
+    config = CellConfig()
+    cell = Cell(config)
+    spec = cell.spec
+    spec.worldbody.add_geom(name="probe", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01], pos=[0.62, 0.17, 0.05])
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    probe = model.geom("probe").id
+    lookup = np.zeros(model.ngeom, dtype=np.int32)
+    lookup[probe] = 1
+    rig = CameraRig(model, model.camera(CAMERA_NAME).id, config.camera, lookup)
+    seg = rig.render_segmentation(data)
+    _, depth = rig.render_rgbd(data)
+    K = rig.K
+    from ssargsim.sim.camera import camera_pose
+
+    T = camera_pose(model, data, rig.camera_id)
+    rig.close()
+    p_cam = np.linalg.inv(T) @ np.array([0.62, 0.17, 0.05, 1.0])
+    u, v = K[0, 0] * p_cam[0] / p_cam[2] + K[0, 2], K[1, 1] * p_cam[1] / p_cam[2] + K[1, 2]
+    rows, cols = np.nonzero(seg == 1)
+    assert abs(cols.mean() + 0.5 - u) < 1.0 and abs(rows.mean() + 0.5 - v) < 1.0
+    # The nearest rendered point of the sphere is its top, 1 cm above its centre.
+    assert depth[rows, cols].min() == pytest.approx(p_cam[2] - 0.01, abs=2e-3)
+    assert T[2, 3] == pytest.approx(config.camera.position[2])
+    assert T[2, 3] > 0.5  # more than 0.5 m above the table (paper Sec. VI)
+
+
+def test_depth_is_metres_and_table_is_at_z0(stacked_capture):
+    cell, capture = stacked_capture
+    assert capture.depth.dtype == np.float32 and capture.depth.shape == (720, 1280)
+    table = (capture.segmentation == 0) & (capture.depth_true > 0)
+    rows, cols = np.nonzero(table)
+    pick = np.random.default_rng(0).choice(len(rows), 500, replace=False)
+    uv = np.stack([cols[pick], rows[pick]], axis=1)
+    pts = transform_points(capture.T_base_camera, backproject(uv, capture.depth_true[rows[pick], cols[pick]], capture.K))
+    on_table = np.abs(pts[:, 2]) < 2e-3
+    assert on_table.mean() > 0.9  # the rest is robot or bin, none of it is in view at home
+    assert 0.7 < float(np.median(capture.depth_true[table])) < 0.85
+
+
+def test_backprojected_object_pixels_land_on_their_object(stacked_capture):
+    cell, capture = stacked_capture
+    poses = cell.object_poses()
+    for k, placed in enumerate(cell.objects, start=1):
+        rows, cols = np.nonzero(capture.segmentation == k)
+        if len(rows) == 0:
+            continue  # fully hidden under another object
+        uv = np.stack([cols, rows], axis=1)
+        pts = transform_points(capture.T_base_camera, backproject(uv, capture.depth_true[rows, cols], capture.K))
+        R = cell.data.xmat[cell.object_body_ids[k - 1]].reshape(3, 3)
+        local = (pts - poses[k - 1][:3]) @ R  # into the object frame
+        half = np.asarray(placed.asset.extents) / 2 + 0.003
+        inside = np.all(np.abs(local) <= half, axis=1)
+        assert inside.mean() > 0.97, placed.asset.name
+
+
+def test_segmentation_ids_are_object_bodies(stacked_capture):
+    cell, capture = stacked_capture
+    ids = set(np.unique(capture.segmentation)) - {0}
+    assert ids <= set(range(1, len(cell.objects) + 1))
+    assert len(ids) >= len(cell.objects) - 2  # at most a couple fully hidden in a stacked pile
+    body = cell.model.body(f"object_{max(ids)}").id
+    assert cell.object_body_ids[max(ids) - 1] == body
+
+
+def test_robust_depth_is_close_to_truth(stacked_capture):
+    _, capture = stacked_capture
+    both = (capture.depth > 0) & (capture.depth_true > 0)
+    error = np.abs(capture.depth[both] - capture.depth_true[both])
+    assert np.median(error) < 2e-3
+
+
+def test_same_seed_same_scene_bit_for_bit(library, stacked_scene):
+    again = generate_scene(_small("similar-stacked", 8), 0, library)
+    assert again.to_dict() == stacked_scene.to_dict()
+    other = generate_scene(_small("similar-stacked", 8), 0, library, seed=99)
+    assert other.to_dict()["objects"] != stacked_scene.to_dict()["objects"]
+
+
+def test_scene_json_replays_exactly(library, stacked_scene, tmp_path):
+    stacked_scene.save(tmp_path / "scene.json")
+    loaded = Scene.load(tmp_path / "scene.json")
+    assert loaded == stacked_scene
+    cell = build_cell(loaded, library)
+    np.testing.assert_array_equal(cell.object_poses(), np.array([o.pose for o in stacked_scene.objects]))
+
+
+@pytest.mark.parametrize("round_index", [0, 1, 2])
+def test_adjacent_statistics(library, round_index):
+    scenario = load_scenario("similar-adjacent")
+    scene = generate_scene(scenario, round_index, library)
+    cell = build_cell(scene, library)
+    assert len(scene.objects) == scenario.count(round_index)
+    assert all(o.on_table and not o.resting_on for o in scene.objects)
+    assert neighbour_distances(cell, 0.05).max() <= 0.01  # each object within 1 cm of a neighbour
+    assert scene.stats["max_overlap"] <= 0.05  # no two overlapping in the top view
+    for o in scene.objects:
+        assert cell.in_workspace(np.array(o.pose[:3]), margin=0.0)
+
+
+@pytest.mark.parametrize("round_index", [0, 1, 2])
+def test_stacked_statistics(library, round_index):
+    scenario = load_scenario("unknown-stacked")
+    scene = generate_scene(scenario, round_index, library)
+    on_others = sum(1 for o in scene.objects if o.resting_on)
+    assert on_others >= 0.3 * len(scene.objects)
+    cell = build_cell(scene, library)
+    _, below, _ = contact_graph(cell)
+    assert sum(1 for k in below if below[k]) == on_others
+
+
+def test_counts_beyond_the_split(library):
+    too_many = replace(load_scenario("adversarial-adjacent"), counts=(len(library.names("adversarial")) + 1,))
+    with pytest.raises(SceneGenerationError, match="only"):
+        generate_scene(too_many, 0, library)
+
+
+def test_counts_the_workspace_cannot_hold(library):
+    tiny = CellConfig(workspace_half_extents=(0.06, 0.06))
+    with pytest.raises(SceneGenerationError, match="workspace cannot hold"):
+        generate_scene(_small("unknown-adjacent", 12), 0, library, cell_config=tiny)
