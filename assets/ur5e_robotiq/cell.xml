@@ -22,6 +22,6 @@
   <worldbody>
     <light name="top" pos="0.5 0 2.0" dir="0 0 -1" diffuse="0.35 0.35 0.35" directional="true" castshadow="false"/>
     <light name="key" pos="1.2 -1.0 1.8" dir="-0.5 0.4 -0.8" diffuse="0.3 0.3 0.3" castshadow="true"/>
-    <geom name="floor" type="plane" size="0 0 0.05" pos="0 0 -0.75" material="groundplane" contype="0" conaffinity="0"/>
+    <geom name="floor" type="plane" size="0 0 0.05" pos="0 0 -0.75" material="groundplane"/>
   </worldbody>
 </mujoco>

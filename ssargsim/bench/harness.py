@@ -181,6 +181,8 @@ def run_round(
                 "lost_ids": newly_lost, "binned_ids": newly_binned, "remaining": len(remaining),
             }
             attempts.append(record)
+            if hasattr(planner, "feedback"):
+                planner.feedback(record)
             if on_attempt:
                 on_attempt(record)
             consecutive_failures = 0 if result.outcome == metrics.Outcome.SUCCESS.value else consecutive_failures + 1

@@ -10,12 +10,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ssargsim.control.executor import ExecutorConfig, calibrate_gripper
 from ssargsim.geometry import rotation_between
 from ssargsim.planning.grasp import Grasp
 from ssargsim.planning.observation import Observation
 from ssargsim.planning.pointcloud import observation_points, surface_normal
 from ssargsim.planning.registry import register_planner
 from ssargsim.sim.cell import GRIPPER_MAX_WIDTH
+from ssargsim.sim.config import CellConfig
 
 _DOWN = np.array([0.0, 0.0, -1.0])
 
@@ -35,15 +37,18 @@ class OracleConfig:
     pad_half_width: float = 0.011
     """Half width of a finger pad across the closing direction."""
     finger_thickness: float = 0.012
-    finger_clearance: float = 0.006
-    """Free space wanted beyond the object on each side when the gripper opens."""
-    max_width: float = GRIPPER_MAX_WIDTH - 0.012
+    width_clearance: float = 0.004
+    """Added to the measured object width to give the grasp width."""
+    opening_margin: float = ExecutorConfig().width_margin
+    """What the executor adds to the grasp width when it opens (the fingers' free space)."""
+    max_width: float = GRIPPER_MAX_WIDTH - 0.02
     grasp_depth: float = 0.025
     """How far below the top surface the TCP goes (along the approach)."""
-    fingertip_beyond_tcp: float = 0.022
     table_clearance: float = 0.004
     """Fingertips stay this far above the table."""
     max_candidates: int = 8
+    give_up_after: int = 2
+    """Failed attempts on an object before it is tried only when nothing else is left."""
 
 
 def _frame(approach: np.ndarray, angle: float) -> np.ndarray:
@@ -60,8 +65,16 @@ class OraclePlanner:
 
     uses_ground_truth = True
 
-    def __init__(self, config: OracleConfig = OracleConfig()) -> None:
+    def __init__(self, config: OracleConfig = OracleConfig(), cell_config: CellConfig = CellConfig()) -> None:
         self.config = config
+        self._gripper = calibrate_gripper(cell_config)
+        self._failures: dict[int, int] = {}
+
+    def feedback(self, attempt: dict) -> None:
+        """Harness hook: remembers objects it failed on, so it moves on instead of repeating."""
+        target = attempt.get("target")
+        if target is not None and attempt["outcome"] != "success":
+            self._failures[target] = self._failures.get(target, 0) + 1
 
     def plan(self, observation: Observation) -> list[Grasp]:
         gt = observation.ground_truth
@@ -76,7 +89,8 @@ class OraclePlanner:
             mask = (seg == object_id) & valid
             if mask.sum() >= cfg.min_points:
                 heights.append((float(np.percentile(points[mask][:, 2], 95)), object_id))
-        heights.sort(reverse=True)
+        # Highest first; objects failed on `give_up_after` times go last.
+        heights.sort(key=lambda h: (self._failures.get(h[1], 0) >= cfg.give_up_after, -h[0]))
         viewpoint = observation.T_base_camera[:3, 3]
         scene = points[valid]
         scene_ids = seg[valid]
@@ -90,7 +104,8 @@ class OraclePlanner:
     def _grasps_for(self, object_id: int, scene: np.ndarray, scene_ids: np.ndarray, viewpoint: np.ndarray) -> list[Grasp]:
         cfg = self.config
         target = scene[scene_ids == object_id]
-        others = scene[(scene_ids != object_id)]
+        reach = np.linalg.norm(scene[:, :2] - np.median(target[:, :2], axis=0), axis=1) < 0.2
+        others = scene[(scene_ids != object_id) & reach & (scene[:, 2] > 0.003)]  # neighbours, not the table
         top = np.percentile(target[:, 2], 95)
         upper = target[target[:, 2] > top - 0.03]
         centre_xy = np.median(upper[:, :2], axis=0)
@@ -128,7 +143,9 @@ class OraclePlanner:
         along_y, along_z = rel @ y_axis, rel @ z_axis
         # Points the pads can touch: the slab across the pads, from the top down to the fingertips.
         depth = cfg.grasp_depth
-        slab = (np.abs(along_y) < cfg.pad_half_width) & (along_z > -0.01) & (along_z < depth + cfg.fingertip_beyond_tcp)
+        width_guess = cfg.max_width
+        tip = self._gripper.tip_depth_for_width(width_guess)
+        slab = (np.abs(along_y) < cfg.pad_half_width) & (along_z > -0.01) & (along_z < depth + tip)
         if slab.sum() < 10:
             return None
         xs = rel[slab] @ x_axis
@@ -136,26 +153,28 @@ class OraclePlanner:
         width = float(hi - lo)
         if width > cfg.max_width or width < 0.004:
             return None
+        grasp_width = width + cfg.width_clearance
+        tip = self._gripper.tip_depth_for_width(grasp_width)  # fingertips reach further as they close
         mid = centre + x_axis * (lo + hi) / 2.0
         tcp = mid + z_axis * depth
-        tip_z = (tcp + z_axis * cfg.fingertip_beyond_tcp)[2]
-        if tip_z < cfg.table_clearance:
-            tcp = tcp + z_axis * (cfg.table_clearance - tip_z) / max(1e-3, -z_axis[2])
-        opening = min(GRIPPER_MAX_WIDTH, width + 2 * cfg.finger_clearance)
+        tip_z = (tcp + z_axis * tip)[2]
+        if tip_z < cfg.table_clearance:  # back off along the approach until the tips clear the table
+            tcp = tcp - z_axis * (cfg.table_clearance - tip_z) / max(1e-3, -z_axis[2])
+        opening = min(GRIPPER_MAX_WIDTH, grasp_width + cfg.opening_margin)
         # Collision: points of other objects inside the two finger volumes as the gripper descends.
         collisions = 0
         if len(others):
             rel_o = others - mid
             ox, oy, oz = rel_o @ x_axis, rel_o @ y_axis, rel_o @ z_axis
             in_y = np.abs(oy) < cfg.pad_half_width + 0.004
-            in_z = oz < depth + cfg.fingertip_beyond_tcp
+            in_z = oz < depth + tip
             inner = opening / 2.0
-            in_x = (np.abs(ox) > inner - cfg.finger_clearance) & (np.abs(ox) < inner + cfg.finger_thickness)
-            between = np.abs(ox) <= inner - cfg.finger_clearance
+            in_x = (np.abs(ox) > inner) & (np.abs(ox) < inner + cfg.finger_thickness)
+            between = np.abs(ox) <= width / 2.0
             collisions = int(np.count_nonzero(in_x & in_y & in_z)) + int(np.count_nonzero(between & in_y & (oz < 0.0) & (oz > -0.005)))
         tilt = np.arccos(np.clip(-z_axis[2], -1, 1))
         quality = float(np.clip(1.0 - width / GRIPPER_MAX_WIDTH, 0, 1) * 0.5 + 0.5 * (1 - tilt / np.pi))
         if collisions:
             quality *= 0.2 / (1 + collisions / 10)
-        return Grasp.from_pose(tcp, rotation, opening, quality=quality, target=object_id,
+        return Grasp.from_pose(tcp, rotation, grasp_width, quality=quality, target=object_id,
                                info={"object_width": width, "collision_points": collisions})

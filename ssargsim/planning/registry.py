@@ -10,6 +10,7 @@ Register your own without touching the harness:
         def plan(self, observation): ...
 
 Planners can also live in your own module: `--planner mypackage.module:ClassName`.
+A planner may define `feedback(attempt_record: dict)`: the harness calls it after each attempt.
 """
 
 from __future__ import annotations

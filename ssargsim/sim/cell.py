@@ -114,6 +114,7 @@ def build_spec(config: CellConfig, objects: Sequence[PlacedObject] = ()) -> mujo
     for geom in gripper.geoms:
         if geom.name.endswith(("pad1", "pad2")):
             geom.friction = [config.pad_friction, geom.friction[1], geom.friction[2]]
+            geom.condim = config.pad_condim
     # An attach keeps the parent's solver options (the gripper's impratio=10 would be dropped
     # with a warning); align them here and set the cell's own options on the root below.
     gripper.option.impratio = arm.option.impratio = spec.option.impratio

@@ -46,8 +46,8 @@ class CellConfig:
     """Centre of the region where piles are built (base frame, m)."""
     workspace_half_extents: tuple[float, float] = (0.20, 0.26)
     """Half sizes of the pile region along x and y (m); objects outside it are 'lost'."""
-    bin_center: tuple[float, float] = (0.05, 0.50)
-    bin_half_extents: tuple[float, float, float] = (0.12, 0.12, 0.06)
+    bin_center: tuple[float, float] = (0.0, 0.52)
+    bin_half_extents: tuple[float, float, float] = (0.16, 0.16, 0.08)
     """Inner half sizes of the drop bin (m); it sits on the table outside the camera's view."""
     home_qpos: tuple[float, ...] = (-3.1416, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
     """Arm joint angles of the 'home' keyframe (rad): gripper down at (0.13, -0.49, 0.33), out of view."""
@@ -59,6 +59,9 @@ class CellConfig:
     object_friction_rolling: float = 0.002
     pad_friction: float = 1.2
     """Sliding friction of the silicone finger pads."""
+    pad_condim: int = 4
+    """Contact dimension of the pads; 4 adds torsional friction, which keeps objects grasped off
+    their centre of mass from pivoting out of the fingers (3, sliding only, drops them)."""
     render_samples: int = 0
     """Offscreen multisampling; 0 keeps depth and segmentation edges exact (and renders faster)."""
     camera: CameraConfig = field(default_factory=CameraConfig)

@@ -1,0 +1,598 @@
+"""Closed-loop execution of one grasp in the cell: approach, close, lift, carry to the bin, home.
+
+Sequence: home -> pre-grasp (`pregrasp_distance` back along the approach axis, fingers opened to
+width + `width_margin`) -> straight approach to the grasp -> close until the fingers stall ->
+lift `lift_height` straight up (base z) -> carry to above the bin -> release -> home.
+
+Every motion is planned before the arm moves, by the differential IK of `ssargsim.control.ik`
+on the cell's kinematic model: straight TCP lines (position linear, rotation slerp) at the
+control rate, and a joint-space line back to the home keyframe. If the pre-grasp or the grasp
+pose cannot be reached within the IK tolerances the attempt is `unreachable` and nothing runs.
+The plan is then tracked by the UR5e's position actuators while `mj_step` runs the physics.
+Each actuator target is the planned joint angle (ramped linearly over the physics steps of a
+tick) plus the velocity and gravity feed-forward that a UR controller applies internally:
+ctrl = q + (kv qd + bias) / kp. Nothing is teleported: no qpos is written during an attempt.
+
+Outcomes (ExecutionResult.outcome). An object is *lifted* if its centre of mass rose more than
+`lift_detect_height` above its start during the lift or the carry; it is *in the bin* if its
+centre of mass ends over the bin's inner footprint and it was not there before the attempt.
+`success`: the target, and only it, was lifted, and it ended in the bin. `multi_pick`: more
+than one object was lifted. `slipped`: the target alone was lifted and did not end in the bin.
+`missed`: nothing was lifted, or one non-target object alone (`lifted` then names it).
+`unreachable`: see above. `physics_error`: the simulation diverged (see `Executor.recover`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+
+from ssargsim.control.ik import ArmIK, IKConfig, IKError, JointTrajectory, kinematic_model, robot_collision_geoms
+from ssargsim.errors import PhysicsError
+from ssargsim.geometry import axis_angle_to_matrix, rotation_angle, rotation_between
+from ssargsim.planning.grasp import Grasp
+from ssargsim.sim.cell import (
+    GRIPPER_ACTUATOR, GRIPPER_CLOSED_CTRL, GRIPPER_MAX_WIDTH, GRIPPER_OPEN_CTRL, GRIPPER_PREFIX, TABLE_GEOM,
+    TCP_SITE, Cell,
+)
+from ssargsim.sim.config import CellConfig
+
+OUTCOMES = ("success", "missed", "slipped", "multi_pick", "unreachable", "physics_error")
+FINGER_DRIVER_JOINT = GRIPPER_PREFIX + "right_driver_joint"
+PAD_GEOMS = (GRIPPER_PREFIX + "right_pad1", GRIPPER_PREFIX + "left_pad1")
+FrameCallback = Callable[..., None]
+"""Called as callback(data) for video frames and callback(data, phase) at key phases."""
+
+_FLIP_Z = axis_angle_to_matrix(np.array([0.0, 0.0, math.pi]))
+"""A parallel gripper turned by pi about its approach axis makes the same grasp."""
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS,
+)
+_RECOVER_HINT = "call Executor.recover() or Cell.reset_home() before the next attempt"
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Motion, gripper and evaluation parameters of a grasp attempt (m, s, rad).
+
+    The control rate is `ik.control_rate` (50 Hz by default); segment speeds are peak speeds
+    of trapezoidal profiles.
+    """
+
+    pregrasp_distance: float = 0.10
+    """Pre-grasp stand-off back along the approach axis."""
+    width_margin: float = 0.015
+    """Added to the grasp width when opening (the opening is clipped to the 2F-85 stroke)."""
+    lift_height: float = 0.15
+    """Lift straight up (base z) after closing."""
+    carry_height: float = 0.25
+    """TCP height of the drop pose over the bin centre; the lift height is kept if higher, so a
+    lifted object clears the 12 cm bin walls. Lower drops bounce out of the bin less."""
+    transit_speed: float = 0.5
+    """Home -> pre-grasp (m/s)."""
+    approach_speed: float = 0.25
+    lift_speed: float = 0.3
+    carry_speed: float = 0.5
+    linear_accel: float = 2.0
+    """TCP acceleration of every Cartesian segment (m/s^2)."""
+    angular_speed: float = 2.5
+    """TCP angular speed of every Cartesian segment (rad/s)."""
+    angular_accel: float = 8.0
+    home_joint_speed: float = 2.5
+    """Joint speed of the return home (rad/s)."""
+    home_joint_accel: float = 8.0
+    settle_time: float = 0.06
+    """Hold at the grasp pose before closing, so the arm settles on its targets."""
+    close_timeout: float = 0.8
+    """Longest close; it ends earlier once the fingers stall."""
+    close_min_time: float = 0.1
+    stall_velocity: float = 0.05
+    """Finger driver joint speed (rad/s) below which the fingers count as stalled."""
+    stall_ticks: int = 3
+    """Consecutive control ticks below `stall_velocity` that end the close."""
+    hold_time: float = 0.0
+    """Pause at the top of the lift before carrying (for holding tests; 0 in the benchmark)."""
+    release_time: float = 0.35
+    """Wait over the bin after opening."""
+    frame_rate: float = 30.0
+    """Rate of `frame_callback` (Hz of simulated time)."""
+    lift_detect_height: float = 0.05
+    """Rise of an object's centre of mass above its start that counts as lifted."""
+    bin_height_margin: float = 0.15
+    """An object over the bin's inner footprint is in the bin if its centre of mass is at most
+    this far above the walls (the bin's contents may pile above them)."""
+    workspace_margin: float = 0.05
+    """Margin of `Cell.in_workspace` for the `lost` objects."""
+    lost_height: float = -0.05
+    """An object whose centre of mass falls below this height (table top = 0) is lost."""
+    max_speed: float = 100.0
+    """An object (above `lost_height`) faster than this (m/s) is a physics error."""
+    sleep: bool = True
+    """MuJoCo island sleeping during the attempt: objects at rest are skipped until something
+    awake touches them (4-10x cheaper steps on 12-object piles). The model's options are
+    restored afterwards."""
+    sleep_tolerance: float = 0.005
+    """Speed (m/s) below which an island may sleep; MuJoCo's default 1e-3 keeps the slow
+    numerical creep of stacked piles awake."""
+    ik: IKConfig = field(default_factory=IKConfig)
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """What happened in one attempt; `to_dict` gives a JSON-serialisable dict.
+
+    Ids are object ids (1..N); positions are centres of mass in the base frame (m). The three
+    wall-clock times are excluded from ==, so equal inputs give equal results.
+    """
+
+    outcome: str
+    """One of OUTCOMES (see the module docstring)."""
+    target: int
+    lifted: tuple[int, ...] = ()
+    """Objects lifted; for `missed` a lone non-target object."""
+    released: tuple[int, ...] = ()
+    """Objects still lifted when the fingers opened over the bin (one of these that is not in
+    the bin bounced out)."""
+    in_bin: tuple[int, ...] = ()
+    """Objects that entered the bin during the attempt."""
+    collisions: int = 0
+    """Distinct non-target objects that touched a robot geom from home to the end of the close."""
+    collided: tuple[int, ...] = ()
+    """Their ids."""
+    table_contact: bool = False
+    """True if a robot geom touched the table during the attempt."""
+    displacement_m: dict[int, float] = field(default_factory=dict)
+    """Start-to-end displacement of every non-target object (m); empty after a physics error."""
+    disturbance_m: float | None = 0.0
+    """Mean displacement of the non-target objects still on the table (neither in the bin nor
+    lost); 0 if there are none, None after a physics error."""
+    lost: tuple[int, ...] = ()
+    """Objects that started in the workspace and ended outside it (not in the bin) or fell."""
+    sim_time_s: float = 0.0
+    execution_time_s: float = field(default=0.0, compare=False)
+    """Wall time of `execute` (s)."""
+    planning_time_s: float = field(default=0.0, compare=False)
+    """Wall time of the IK planning (s, part of execution_time_s)."""
+    physics_time_s: float = field(default=0.0, compare=False)
+    """Wall time of the physics stepping (s, part of execution_time_s)."""
+    error: str | None = None
+    """Why, for `physics_error` (the divergence) and `unreachable` (the failing pose)."""
+
+    def __post_init__(self) -> None:
+        if self.outcome not in OUTCOMES:
+            raise ValueError(f"outcome must be one of {OUTCOMES}, got {self.outcome!r}")
+
+    def to_dict(self) -> dict:
+        """Plain JSON types; the displacement keys become strings."""
+        out = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        out["displacement_m"] = {str(k): v for k, v in self.displacement_m.items()}
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class GripperCalibration:
+    """Opening of the 2F-85 against its control, measured in simulation (`calibrate_gripper`).
+
+    ctrl: (K,) increasing controls (0 = open .. 255 = closed). gap_m: (K,) distance between the
+    inner faces of the pads (m), decreasing. tip_depth_m: (K,) how far the fingertips reach
+    beyond the TCP along the approach axis (m): the fingers sweep forward as they close, from
+    11 mm open to 23 mm closed. joint_qpos: (K, 8) gripper joint angles (rad).
+    """
+
+    ctrl: np.ndarray
+    gap_m: np.ndarray
+    tip_depth_m: np.ndarray
+    joint_qpos: np.ndarray
+
+    def ctrl_for_width(self, width: float) -> float:
+        """The control that opens the pads to `width` (m), clipped to the stroke."""
+        return float(np.interp(width, self.gap_m[::-1], self.ctrl[::-1]))
+
+    def tip_depth_for_width(self, width: float) -> float:
+        """Fingertip reach (m) beyond the TCP once the pads have closed on `width` (m).
+
+        A top-down grasp of an object on the table needs a TCP at least this plus
+        IKConfig.finger_table_clearance high (up to the 5 mm reach tolerance), or it is
+        unreachable.
+        """
+        return float(np.interp(self.ctrl_for_width(width), self.ctrl, self.tip_depth_m))
+
+    def qpos_for_ctrl(self, ctrl: float) -> np.ndarray:
+        """Gripper joint angles (rad) at rest under `ctrl` with nothing between the fingers."""
+        return np.array([np.interp(ctrl, self.ctrl, column) for column in self.joint_qpos.T])
+
+
+@functools.lru_cache(maxsize=4)
+def calibrate_gripper(cell_config: CellConfig, levels: int = 18) -> GripperCalibration:
+    """Simulates the free gripper (arm held at home, pointing down) at `levels` controls and
+    measures the pad gap and the fingertip reach; once per cell configuration (cached, ~1 s).
+
+    On the menagerie 2F-85: ctrl 0 -> 85 mm, 100 -> 53 mm, 200 -> 17 mm, 255 -> 0 mm.
+    """
+    model = kinematic_model(cell_config)
+    data = mujoco.MjData(model)
+    home = model.key("home").id
+    driver_dof = model.jnt_dofadr[model.joint(FINGER_DRIVER_JOINT).id]
+    gripper_joints = [j for j in range(model.njnt) if model.joint(j).name.startswith(GRIPPER_PREFIX)]
+    qpos_adr = model.jnt_qposadr[gripper_joints]
+    actuator = model.actuator(GRIPPER_ACTUATOR).id
+    tcp = model.site(TCP_SITE).id
+    pads = [model.geom(name).id for name in PAD_GEOMS]
+    _, fingers = robot_collision_geoms(model)
+    table = model.geom(TABLE_GEOM).id  # the plane z = 0 in the kinematic model
+    fromto = np.zeros(6)
+    ctrls = np.linspace(GRIPPER_OPEN_CTRL, GRIPPER_CLOSED_CTRL, levels)
+    gaps, depths, joint_qpos = [], [], []
+    for ctrl in ctrls:
+        mujoco.mj_resetDataKeyframe(model, data, home)
+        data.ctrl[actuator] = ctrl
+        for step in range(1000):
+            mujoco.mj_step(model, data)
+            if step > 50 and abs(data.qvel[driver_dof]) < 2e-3:
+                break
+        closing = data.site_xmat[tcp].reshape(3, 3)[:, 0]
+        x = [closing @ (data.geom_xpos[g] - data.site_xpos[tcp]) for g in pads]
+        half = [np.abs(closing @ data.geom_xmat[g].reshape(3, 3)) @ model.geom_size[g] for g in pads]
+        gaps.append(max(0.0, abs(x[0] - x[1]) - half[0] - half[1]))
+        clearance = min(mujoco.mj_geomDistance(model, data, g, table, 1.0, fromto) for g in fingers)
+        depths.append(data.site_xpos[tcp][2] - clearance)
+        joint_qpos.append(data.qpos[qpos_adr].copy())
+    return GripperCalibration(ctrls, np.array(gaps), np.array(depths), np.array(joint_qpos))
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """Every joint trajectory of an attempt, planned before the arm moves."""
+
+    open_ctrl: float
+    to_pregrasp: JointTrajectory
+    approach: JointTrajectory
+    lift: JointTrajectory
+    carry: JointTrajectory
+    home_after_lift: JointTrajectory
+    """Used when nothing was lifted (the carry is skipped)."""
+    home_after_carry: JointTrajectory
+
+
+@dataclass
+class _AttemptState:
+    """Book-keeping of the attempt being executed."""
+
+    target: int
+    callback: FrameCallback | None
+    next_frame: float
+    q_cmd: np.ndarray
+    """The last arm joint targets (rad)."""
+    warnings: np.ndarray
+    """MuJoCo's counts of the instability warnings when the attempt started."""
+    steps: int = 0
+    watch_objects: bool = True
+    collided: set[int] = field(default_factory=set)
+    table_contact: bool = False
+
+
+class Executor:
+    """Runs grasp attempts in a cell: mutates `cell.data`, one attempt at a time."""
+
+    def __init__(self, cell: Cell, config: ExecutorConfig = ExecutorConfig()) -> None:
+        self.cell = cell
+        self.config = config
+        self.ik = ArmIK(cell.config, config.ik)
+        self.gripper = calibrate_gripper(cell.config)
+        m = cell.model
+        self._dt = 1.0 / config.ik.control_rate
+        self._substeps = max(1, round(self._dt / m.opt.timestep))
+        self._arm_act = _as_slice(cell.arm_actuator_ids)
+        self._arm_qpos = _as_slice(cell.arm_qpos_adr)
+        self._arm_dof = _as_slice(cell.arm_dof_adr)
+        self._kp = m.actuator_gainprm[cell.arm_actuator_ids, 0].copy()
+        self._kv = -m.actuator_biasprm[cell.arm_actuator_ids, 2].copy()
+        self._driver_dof = int(m.jnt_dofadr[m.joint(FINGER_DRIVER_JOINT).id])
+        # Geom classes for the contact book-keeping: -1 robot, -2 table, k > 0 object k, 0 other.
+        code = cell.geom_object_id.astype(np.int64)
+        code[np.isin(m.geom_bodyid, cell.robot_body_ids)] = -1
+        code[cell.table_geom_id] = -2
+        self._geom_code = code
+        self._bodies = cell.object_body_ids
+        self._linvel_dofs = cell.object_dof_adr[:, None] + np.arange(3)[None, :]
+        self._robot_qpos = m.jnt_qposadr[np.flatnonzero(np.isin(m.jnt_bodyid, cell.robot_body_ids))]
+        self._state: _AttemptState | None = None
+
+    def execute(self, grasp: Grasp, target: int, frame_callback: FrameCallback | None = None) -> ExecutionResult:
+        """Attempts `grasp` for object `target` (1..N), starting from the arm's current state
+        (home). `frame_callback(data, phase=None)` runs at `frame_rate` Hz of simulated time (video), and
+        once with phase 'grasp' and 'lift' when those end (key frames)."""
+        if not 1 <= target <= len(self.cell.objects):
+            raise ValueError(f"target must be an object id in 1..{len(self.cell.objects)}, got {target}")
+        wall = time.perf_counter()
+        plan = self._plan(grasp)
+        planning = time.perf_counter() - wall
+        if isinstance(plan, str):
+            unmoved = {k: 0.0 for k in range(1, len(self.cell.objects) + 1) if k != target}
+            return ExecutionResult(
+                "unreachable", target, displacement_m=unmoved, error=plan, planning_time_s=planning,
+                execution_time_s=time.perf_counter() - wall,
+            )
+        d = self.cell.data
+        state = self._state = _AttemptState(
+            target, frame_callback, d.time, d.qpos[self._arm_qpos].copy(), self._warning_counts()
+        )
+        physics_start = time.perf_counter()
+        try:
+            with _sleeping(self.cell.model, self.config):
+                fields = self._run(plan)
+        except PhysicsError as error:
+            fields = {
+                "outcome": "physics_error", "target": target, "collisions": len(state.collided),
+                "collided": tuple(sorted(state.collided)), "table_contact": state.table_contact,
+                "disturbance_m": None, "sim_time_s": state.steps * self.cell.model.opt.timestep, "error": str(error),
+            }
+        end = time.perf_counter()
+        return ExecutionResult(
+            **fields, planning_time_s=planning, physics_time_s=end - physics_start, execution_time_s=end - wall
+        )
+
+    def recover(self) -> None:
+        """Makes the cell usable after a physics error: arm and gripper at home, objects whose
+        pose is not finite back at their initial pose, velocities zero, warnings cleared."""
+        cell, m, d = self.cell, self.cell.model, self.cell.data
+        key = m.key("home").id
+        d.qpos[self._robot_qpos] = m.key_qpos[key][self._robot_qpos]
+        for placed, adr in zip(cell.objects, cell.object_qpos_adr):
+            if not np.all(np.isfinite(d.qpos[adr : adr + 7])):
+                d.qpos[adr : adr + 7] = [*placed.position, *placed.quaternion]
+        d.qvel[:] = 0.0
+        d.qacc_warmstart[:] = 0.0
+        d.act[:] = 0.0
+        d.ctrl[:] = m.key_ctrl[key]
+        d.qfrc_applied[:] = 0.0
+        d.xfrc_applied[:] = 0.0
+        for warning in d.warning:
+            warning.number = 0
+        mujoco.mj_forward(m, d)
+
+    # --- planning -------------------------------------------------------------------------
+
+    def _plan(self, grasp: Grasp) -> _Plan | str:
+        """The trajectories of every segment, or why the grasp is unreachable."""
+        cfg, ik = self.config, self.ik
+        q0 = self.cell.data.qpos[self._arm_qpos].copy()
+        rot = _closest_symmetric(grasp.rotation, ik.forward(q0)[1])
+        pos = np.asarray(grasp.position, dtype=float)
+        pregrasp = pos - cfg.pregrasp_distance * rot[:, 2]
+        lift_pos = pos + np.array([0.0, 0.0, cfg.lift_height])
+        bx, by = self.cell.config.bin_center
+        drop_pos = np.array([bx, by, max(cfg.carry_height, lift_pos[2])])
+        drop_rot = _closest_symmetric(rotation_between(rot[:, 2], np.array([0.0, 0.0, -1.0])) @ rot, rot)
+        # The IK sees the fingers closed on the grasp width: closing sweeps the fingertips
+        # forward, so that is their deepest reach toward the table.
+        ik.set_gripper_qpos(self.gripper.qpos_for_ctrl(self.gripper.ctrl_for_width(grasp.width)))
+        try:
+            to_pregrasp = self._line(q0, pregrasp, rot, cfg.transit_speed)
+            if not to_pregrasp.converged:
+                return _unreachable("pre-grasp", pregrasp, to_pregrasp)
+            approach = self._line(to_pregrasp.final, pos, rot, cfg.approach_speed)
+            if not approach.converged:
+                return _unreachable("grasp", pos, approach)
+            lift = self._line(approach.final, lift_pos, rot, cfg.lift_speed)
+            carry = self._line(lift.final, drop_pos, drop_rot, cfg.carry_speed)
+        except IKError as error:
+            return f"IK failed while planning: {error}"
+        return _Plan(
+            open_ctrl=self.gripper.ctrl_for_width(min(grasp.width + cfg.width_margin, GRIPPER_MAX_WIDTH)),
+            to_pregrasp=to_pregrasp, approach=approach, lift=lift, carry=carry,
+            home_after_lift=self._home_from(lift.final), home_after_carry=self._home_from(carry.final),
+        )
+
+    def _line(self, q_start: np.ndarray, pos: np.ndarray, rot: np.ndarray, speed: float) -> JointTrajectory:
+        cfg = self.config
+        return self.ik.track_line(q_start, pos, rot, speed, cfg.linear_accel, cfg.angular_speed, cfg.angular_accel)
+
+    def _home_from(self, q: np.ndarray) -> JointTrajectory:
+        return self.ik.joint_line(q, self.ik.home_q, self.config.home_joint_speed, self.config.home_joint_accel)
+
+    # --- execution ------------------------------------------------------------------------
+
+    def _run(self, plan: _Plan) -> dict:
+        cfg, state, d = self.config, self._state, self.cell.data
+        start = d.xipos[self._bodies].copy()
+        self._emit_frame()
+        # Until the fingers have closed, touching a non-target object counts as a collision.
+        self._follow(plan.to_pregrasp, plan.open_ctrl)
+        self._follow(plan.approach, plan.open_ctrl)
+        self._hold(plan.approach.final, plan.open_ctrl, cfg.settle_time)
+        self._close(plan.approach.final)
+        self._emit_phase("grasp")
+        state.watch_objects = False
+
+        max_rise = np.zeros(len(self._bodies))
+        self._follow(plan.lift, GRIPPER_CLOSED_CTRL, start, max_rise)
+        self._hold(plan.lift.final, GRIPPER_CLOSED_CTRL, cfg.hold_time)
+        self._emit_phase("lift")
+        released = np.zeros(len(self._bodies), dtype=bool)
+        if self._raised(start).any():
+            self._follow(plan.carry, GRIPPER_CLOSED_CTRL, start, max_rise)
+            released = self._raised(start)
+            self._hold(plan.carry.final, GRIPPER_OPEN_CTRL, cfg.release_time)
+            self._follow(plan.home_after_carry, GRIPPER_OPEN_CTRL)
+        else:
+            self._follow(plan.home_after_lift, GRIPPER_OPEN_CTRL)
+        self._emit_frame()
+        return self._evaluate(start, max_rise, released)
+
+    def _follow(
+        self, traj: JointTrajectory, gripper_ctrl: float, start: np.ndarray | None = None,
+        max_rise: np.ndarray | None = None,
+    ) -> None:
+        """Tracks a trajectory; with `start`, records each object's largest COM rise in max_rise."""
+        for q, qd in zip(traj.q, traj.qd):
+            self._tick(q, qd, gripper_ctrl)
+            if max_rise is not None:
+                np.maximum(max_rise, self.cell.data.xipos[self._bodies, 2] - start[:, 2], out=max_rise)
+
+    def _hold(self, q: np.ndarray, gripper_ctrl: float, duration: float) -> None:
+        for _ in range(round(duration / self._dt)):
+            self._tick(q, np.zeros(6), gripper_ctrl)
+
+    def _close(self, q: np.ndarray) -> None:
+        """Closes the fingers until they stall (or `close_timeout`), holding the arm at q."""
+        cfg, d = self.config, self.cell.data
+        stalled = 0
+        for tick in range(1, round(cfg.close_timeout / self._dt) + 1):
+            self._tick(q, np.zeros(6), GRIPPER_CLOSED_CTRL)
+            slow = abs(d.qvel[self._driver_dof]) < cfg.stall_velocity and tick * self._dt >= cfg.close_min_time
+            stalled = stalled + 1 if slow else 0
+            if stalled >= cfg.stall_ticks:
+                return
+
+    def _tick(self, q_target: np.ndarray, qd_target: np.ndarray, gripper_ctrl: float) -> None:
+        """One control period: the arm targets ramp from the previous targets to q_target."""
+        m, d, state = self.cell.model, self.cell.data, self._state
+        d.ctrl[self.cell.gripper_actuator_id] = gripper_ctrl
+        feedforward = (self._kv * qd_target + d.qfrc_bias[self._arm_dof]) / self._kp
+        previous, delta, n = state.q_cmd, q_target - state.q_cmd, self._substeps
+        for j in range(1, n + 1):
+            d.ctrl[self._arm_act] = previous + (j / n) * delta + feedforward
+            mujoco.mj_step(m, d)
+            if d.ncon:
+                self._record_contacts()
+            if state.callback is not None and d.time >= state.next_frame - 1e-9:
+                self._emit_frame()
+        state.q_cmd = q_target
+        state.steps += n
+        self._check_physics()
+
+    def _emit_frame(self) -> None:
+        state = self._state
+        if state.callback is not None:
+            state.callback(self.cell.data)
+            state.next_frame += 1.0 / self.config.frame_rate
+
+    def _emit_phase(self, phase: str) -> None:
+        """Tells the callback a phase ended ('grasp': fingers closed, 'lift': object raised)."""
+        if self._state.callback is not None:
+            self._state.callback(self.cell.data, phase)
+
+    def _record_contacts(self) -> None:
+        state = self._state
+        pairs = self._geom_code[self.cell.data.contact.geom]
+        robot = pairs == -1
+        touching = robot[:, 0] | robot[:, 1]
+        if not touching.any():
+            return
+        other = np.where(robot[:, 0], pairs[:, 1], pairs[:, 0])[touching]
+        if (other == -2).any():
+            state.table_contact = True
+        if state.watch_objects:
+            state.collided.update(int(k) for k in other[other > 0] if k != state.target)
+
+    def _check_physics(self) -> None:
+        """Raises PhysicsError on MuJoCo instability warnings, non-finite state or runaway speed."""
+        d = self.cell.data
+        new = self._warning_counts() > self._state.warnings
+        warned = [w.name for w, n in zip(_INSTABILITY_WARNINGS, new) if n]
+        if warned:
+            raise PhysicsError(
+                f"MuJoCo reported {', '.join(warned)} at t = {d.time:.3f} s (it may have reset the state); "
+                + _RECOVER_HINT
+            )
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            raise PhysicsError(f"non-finite qpos or qvel at t = {d.time:.3f} s; " + _RECOVER_HINT)
+        # Objects that fell off the table fall freely (the floor does not collide): not an error.
+        above = d.xipos[self._bodies, 2] > self.config.lost_height
+        if above.any():
+            speed = np.linalg.norm(d.qvel[self._linvel_dofs[above]], axis=1).max()
+            if speed > self.config.max_speed:
+                raise PhysicsError(
+                    f"an object moves at {speed:.0f} m/s at t = {d.time:.3f} s (> {self.config.max_speed} m/s); "
+                    + _RECOVER_HINT
+                )
+
+    def _warning_counts(self) -> np.ndarray:
+        return np.array([self.cell.data.warning[w].number for w in _INSTABILITY_WARNINGS])
+
+    # --- evaluation -----------------------------------------------------------------------
+
+    def _raised(self, start: np.ndarray) -> np.ndarray:
+        """Objects whose COM is now more than `lift_detect_height` above its start."""
+        return self.cell.data.xipos[self._bodies, 2] - start[:, 2] > self.config.lift_detect_height
+
+    def _in_bin(self, com: np.ndarray) -> np.ndarray:
+        (bx, by), (hx, hy, hz) = self.cell.config.bin_center, self.cell.config.bin_half_extents
+        return (
+            (np.abs(com[:, 0] - bx) <= hx) & (np.abs(com[:, 1] - by) <= hy)
+            & (com[:, 2] > 0.0) & (com[:, 2] <= 2.0 * hz + self.config.bin_height_margin)
+        )
+
+    def _in_workspace(self, com: np.ndarray) -> np.ndarray:
+        return np.array([self.cell.in_workspace(p, self.config.workspace_margin) for p in com], dtype=bool)
+
+    def _evaluate(self, start: np.ndarray, max_rise: np.ndarray, released: np.ndarray) -> dict:
+        cfg, state = self.config, self._state
+        end = self.cell.data.xipos[self._bodies].copy()
+        ids = np.arange(1, len(self._bodies) + 1)
+        was_in_bin = self._in_bin(start)
+        lifted = ids[(max_rise > cfg.lift_detect_height) & ~was_in_bin]
+        in_bin = self._in_bin(end) & ~was_in_bin
+        lost = self._in_workspace(start) & ~in_bin & (~self._in_workspace(end) | (end[:, 2] < cfg.lost_height))
+        if len(lifted) > 1:
+            outcome = "multi_pick"
+        elif len(lifted) == 1 and lifted[0] == state.target:
+            outcome = "success" if in_bin[state.target - 1] else "slipped"
+        else:
+            outcome = "missed"
+        moved = np.linalg.norm(end - start, axis=1)
+        others = ids != state.target
+        on_table = others & ~in_bin & ~lost & ~was_in_bin
+        return {
+            "outcome": outcome, "target": state.target, "lifted": tuple(int(k) for k in lifted),
+            "released": tuple(int(k) for k in ids[released]), "in_bin": tuple(int(k) for k in ids[in_bin]),
+            "collisions": len(state.collided), "collided": tuple(sorted(state.collided)),
+            "table_contact": state.table_contact,
+            "displacement_m": {int(k): float(moved[k - 1]) for k in ids[others]},
+            "disturbance_m": float(moved[on_table].mean()) if on_table.any() else 0.0,
+            "lost": tuple(int(k) for k in ids[lost]), "sim_time_s": state.steps * self.cell.model.opt.timestep,
+        }
+
+
+@contextlib.contextmanager
+def _sleeping(model: mujoco.MjModel, config: ExecutorConfig) -> Iterator[None]:
+    """Enables island sleeping (if configured) and restores the model's options afterwards."""
+    options = model.opt
+    flags, tolerance = options.enableflags, options.sleep_tolerance
+    if config.sleep:
+        options.enableflags = flags | int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        options.sleep_tolerance = config.sleep_tolerance
+    try:
+        yield
+    finally:
+        options.enableflags, options.sleep_tolerance = flags, tolerance
+
+
+def _closest_symmetric(rot: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """rot, or rot turned by pi about its z axis (the same parallel-jaw grasp): the closer to
+    `reference`, which saves wrist rotation."""
+    flipped = rot @ _FLIP_Z
+    return flipped if rotation_angle(flipped, reference) < rotation_angle(rot, reference) else rot
+
+
+def _unreachable(name: str, pos: np.ndarray, traj: JointTrajectory) -> str:
+    return (
+        f"{name} pose at {np.round(pos, 4).tolist()} m is unreachable: IK error {1000 * traj.pos_error_m:.1f} mm / "
+        f"{math.degrees(traj.rot_error_rad):.1f} deg (tolerance in IKConfig.reach_position_tol / reach_rotation_tol)"
+    )
+
+
+def _as_slice(indices: np.ndarray) -> slice:
+    """A contiguous index array as a slice (faster MjData access)."""
+    first = int(indices[0])
+    if not np.array_equal(indices, np.arange(first, first + len(indices))):
+        raise ValueError(f"expected contiguous indices, got {indices.tolist()}")
+    return slice(first, first + len(indices))

@@ -1,0 +1,220 @@
+"""Grasp execution in the cell (ssargsim.control.executor): every outcome class, holding, determinism."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from ssargsim.control.executor import ExecutionResult, Executor, ExecutorConfig, calibrate_gripper
+from ssargsim.control.ik import IKConfig
+from ssargsim.planning.grasp import Grasp
+from ssargsim.sim.cell import GRIPPER_PREFIX, Cell, PlacedObject
+from ssargsim.sim.config import CellConfig
+from ssargsim.sim.objects import ObjectAsset
+
+DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+"""Top-down gripper frame: approach -z (base), closing along base x."""
+IDENTITY = (1.0, 0.0, 0.0, 0.0)
+
+
+def _box_asset(folder: Path, name: str, size: tuple[float, float, float], mass: float) -> ObjectAsset:
+    """A uniform box centred at its origin (OBJ written to `folder`)."""
+    hx, hy, hz = (s / 2.0 for s in size)
+    corners = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+    quads = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    lines = [f"v {x} {y} {z}" for x, y, z in corners]
+    lines += [f"f {a} {b} {c}\nf {a} {c} {d}" for a, b, c, d in quads]
+    path = folder / f"{name}.obj"
+    path.write_text("\n".join(lines) + "\n")
+    inertia = mass / 3.0 * np.diag([hy * hy + hz * hz, hx * hx + hz * hz, hx * hx + hy * hy])
+    return ObjectAsset(
+        name=name, split="extra", visual_mesh=path, texture=None, rgba=(0.8, 0.4, 0.2, 1.0), mass=mass,
+        hull_meshes=(path,), extents=tuple(size), com=np.zeros(3), inertia=inertia,
+        stable_poses=((IDENTITY, 1.0),),
+    )
+
+
+@pytest.fixture(scope="module")
+def assets(tmp_path_factory: pytest.TempPathFactory) -> dict[str, ObjectAsset]:
+    folder = tmp_path_factory.mktemp("boxes")
+    return {
+        "cube": _box_asset(folder, "cube", (0.05, 0.05, 0.05), 0.2),
+        "heavy": _box_asset(folder, "heavy", (0.06, 0.06, 0.10), 0.5),
+        "slab": _box_asset(folder, "slab", (0.03, 0.05, 0.05), 0.1),
+    }
+
+
+def _grasp(x: float, y: float, z: float, width: float) -> Grasp:
+    return Grasp.from_pose(np.array([x, y, z]), DOWN, width)
+
+
+def _cube_cell(assets: dict[str, ObjectAsset]) -> Cell:
+    """The 5 cm cube at the workspace centre and a second one 10 cm away (a bystander)."""
+    return Cell(CellConfig(), [
+        PlacedObject(assets["cube"], (0.5, 0.0, 0.025), IDENTITY),
+        PlacedObject(assets["cube"], (0.5, 0.1, 0.025), IDENTITY),
+    ])
+
+
+CUBE_GRASP = _grasp(0.5, 0.0, 0.035, 0.05)
+
+
+def test_gripper_calibration_matches_the_measured_2f85() -> None:
+    calibration = calibrate_gripper(CellConfig())
+    for ctrl, gap in [(0.0, 0.085), (100.0, 0.0535), (200.0, 0.0177), (255.0, 0.0)]:
+        assert calibration.ctrl_for_width(gap) == pytest.approx(ctrl, abs=4.0)
+    assert calibration.ctrl_for_width(0.2) == 0.0
+    # The fingertips sweep forward as the fingers close.
+    assert 0.009 < calibration.tip_depth_for_width(0.085) < calibration.tip_depth_for_width(0.02) < 0.025
+
+
+def test_cube_grasp_succeeds_and_ends_in_the_bin(assets: dict[str, ObjectAsset]) -> None:
+    cell = _cube_cell(assets)
+    flags = cell.model.opt.enableflags
+    frames: list[float] = []
+    phases: list[str] = []
+
+    def callback(data, phase=None):
+        (phases.append(phase) if phase else frames.append(data.time))
+
+    result = Executor(cell).execute(CUBE_GRASP, 1, frame_callback=callback)
+    assert result.outcome == "success", result
+    assert result.lifted == (1,) and result.released == (1,) and result.in_bin == (1,)
+    assert result.collisions == 0 and not result.table_contact and result.lost == ()
+    assert set(result.displacement_m) == {2} and result.disturbance_m < 1e-3
+    assert result.error is None
+    (bx, by), (hx, hy, _) = cell.config.bin_center, cell.config.bin_half_extents
+    cube = cell.data.xipos[cell.object_body_ids[0]]
+    assert abs(cube[0] - bx) < hx and abs(cube[1] - by) < hy and cube[2] < 0.05
+    # Back at home, and the callback ran at ~30 Hz of simulated time.
+    assert np.abs(cell.data.qpos[cell.arm_qpos_adr] - np.array(cell.config.home_qpos)).max() < 0.01
+    assert len(frames) == pytest.approx(result.sim_time_s * 30.0, abs=3)
+    assert phases == ["grasp", "lift"]
+    record = result.to_dict()
+    assert json.loads(json.dumps(record)) == record
+    assert record["lifted"] == [1] and record["displacement_m"] == {"2": result.displacement_m[2]}
+    assert cell.model.opt.enableflags == flags  # sleeping was enabled for the attempt only
+
+
+def test_gripper_holds_a_half_kilo_box_for_two_seconds(assets: dict[str, ObjectAsset]) -> None:
+    """0.5 kg, 6 x 6 x 10 cm, lifted 0.3 m and held 2 s: it moves < 5 mm relative to the TCP."""
+    cell = Cell(CellConfig(), [PlacedObject(assets["heavy"], (0.5, 0.0, 0.05), IDENTITY)])
+    grasp = _grasp(0.5, 0.0, 0.08, 0.06)
+    samples: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def record(data: mujoco.MjData, phase: str | None = None) -> None:
+        tcp, rot = data.site_xpos[cell.tcp_site_id], data.site_xmat[cell.tcp_site_id].reshape(3, 3)
+        samples.append((tcp.copy(), rot.T @ (data.xipos[cell.object_body_ids[0]] - tcp)))
+
+    result = Executor(cell, ExecutorConfig(lift_height=0.3, hold_time=2.0)).execute(grasp, 1, record)
+    assert result.outcome == "success", result
+    top = grasp.position[2] + 0.3
+    held = [rel for tcp, rel in samples if tcp[2] > top - 0.01 and np.hypot(tcp[0] - 0.5, tcp[1]) < 0.005]
+    assert len(held) >= 55  # ~2 s at 30 Hz
+    assert max(np.linalg.norm(rel - held[0]) for rel in held) < 0.005
+
+
+def test_grasp_in_empty_air_is_missed(assets: dict[str, ObjectAsset]) -> None:
+    cell = _cube_cell(assets)
+    result = Executor(cell).execute(_grasp(0.4, -0.12, 0.04, 0.05), 1)
+    assert result.outcome == "missed", result
+    assert result.lifted == () and result.in_bin == () and result.collisions == 0
+    assert result.disturbance_m < 1e-3
+
+
+def test_non_target_lifted_alone_is_a_miss_listing_it(assets: dict[str, ObjectAsset]) -> None:
+    cell = _cube_cell(assets)
+    result = Executor(cell).execute(_grasp(0.5, 0.1, 0.035, 0.05), 1)
+    assert result.outcome == "missed", result
+    assert result.lifted == (2,) and result.in_bin == (2,)
+    assert result.collisions == 1 and result.collided == (2,)
+
+
+def test_two_slabs_grasped_together_are_a_multi_pick(assets: dict[str, ObjectAsset]) -> None:
+    """Two 3 cm slabs side by side along the closing axis, grasped as one 6 cm object."""
+    cell = Cell(CellConfig(), [
+        PlacedObject(assets["slab"], (0.485, 0.0, 0.025), IDENTITY),
+        PlacedObject(assets["slab"], (0.515, 0.0, 0.025), IDENTITY),
+    ])
+    result = Executor(cell).execute(_grasp(0.5, 0.0, 0.035, 0.06), 1)
+    assert result.outcome == "multi_pick", result
+    assert result.lifted == (1, 2)
+    assert result.collisions == 1 and result.collided == (2,)
+
+
+def test_object_sliding_out_during_the_carry_has_slipped(assets: dict[str, ObjectAsset]) -> None:
+    """Once the cube is carried 15 cm high the pads turn slippery (friction 0.01): it slides out."""
+    cell = _cube_cell(assets)
+    body = cell.object_body_ids[0]
+    pads = [cell.model.geom(f"{GRIPPER_PREFIX}{side}_pad{k}").id for side in ("left", "right") for k in (1, 2)]
+
+    def lubricate(data: mujoco.MjData, phase: str | None = None) -> None:
+        if data.xipos[body, 2] > 0.15:
+            cell.model.geom_friction[pads, 0] = 0.01
+
+    result = Executor(cell).execute(CUBE_GRASP, 1, frame_callback=lubricate)
+    assert result.outcome == "slipped", result
+    assert result.lifted == (1,) and result.released == () and result.in_bin == ()
+
+
+def test_unreachable_grasp_executes_nothing(assets: dict[str, ObjectAsset]) -> None:
+    cell = _cube_cell(assets)
+    qpos, time_before = cell.data.qpos.copy(), cell.data.time
+    result = Executor(cell).execute(_grasp(1.5, 0.0, 0.1, 0.05), 1)
+    assert result.outcome == "unreachable"
+    assert "unreachable" in result.error and result.sim_time_s == 0.0
+    assert np.array_equal(cell.data.qpos, qpos) and cell.data.time == time_before
+    assert result.displacement_m == {2: 0.0}
+
+
+def test_grasp_below_the_table_is_unreachable(assets: dict[str, ObjectAsset]) -> None:
+    """The finger-table clearance keeps the TCP > 1 cm above a target 2 cm under the table top."""
+    cell = _cube_cell(assets)
+    result = Executor(cell).execute(_grasp(0.4, -0.12, -0.02, 0.05), 1)
+    assert result.outcome == "unreachable" and "grasp pose" in result.error
+
+
+def test_table_contact_is_reported(assets: dict[str, ObjectAsset]) -> None:
+    """Without finger clearance the IK lets the fingertips press 5 mm into the table."""
+    cell = _cube_cell(assets)
+    config = ExecutorConfig(ik=IKConfig(finger_table_clearance=-0.005))
+    grasp = _grasp(0.4, -0.12, 0.015, 0.05)
+    result = Executor(cell, config).execute(grasp, 1)
+    assert result.table_contact
+    assert result.outcome == "missed"
+
+
+def test_physics_error_is_caught_and_recoverable(assets: dict[str, ObjectAsset]) -> None:
+    cell = _cube_cell(assets)
+    executor = Executor(cell)
+
+    def inject(data: mujoco.MjData, phase: str | None = None) -> None:
+        if data.time > 0.5:
+            data.qvel[0] = math.nan
+
+    result = executor.execute(CUBE_GRASP, 1, frame_callback=inject)
+    assert result.outcome == "physics_error"
+    assert "recover" in result.error and result.disturbance_m is None
+    json.dumps(result.to_dict())
+    executor.recover()
+    assert np.all(np.isfinite(cell.data.qpos)) and np.all(cell.data.qvel == 0.0)
+    assert np.allclose(cell.data.qpos[cell.arm_qpos_adr], cell.config.home_qpos)
+    assert executor.execute(CUBE_GRASP, 1).outcome == "success"
+
+
+def test_execution_is_deterministic(assets: dict[str, ObjectAsset]) -> None:
+    cell = _cube_cell(assets)
+    executor = Executor(cell)
+    runs: list[tuple[ExecutionResult, np.ndarray]] = []
+    for _ in range(2):
+        cell.reset_home()
+        result = executor.execute(CUBE_GRASP, 1)
+        runs.append((result, cell.data.qpos.copy()))
+    (first, qpos_first), (second, qpos_second) = runs
+    assert first == second
+    assert qpos_first.tobytes() == qpos_second.tobytes()
