@@ -51,7 +51,8 @@ def cmd_scene(args: argparse.Namespace) -> int:
         if o.resting_on:
             where += (" + " if where else "") + "on " + ", ".join(o.resting_on)
         print(f"  {o.id:2d} {o.name:24s} {where}")
-    print(f"wrote {out}/scene.json, rgb.png, depth.npy, depth.png, segmentation.npy, segmentation.png, camera.json, overview.png")
+    print(f"wrote {out}/scene.json, rgb.png, depth.npy, depth.png, segmentation.npy, segmentation.png, camera.json, "
+          "overview.png, sheet.png")
     return 0
 
 

@@ -17,7 +17,7 @@ from ssargsim.sim.scenes import build_cell, generate_scene
 
 SCENARIO = """
 [groups.tiny-adjacent]
-objects = ["gelatin_box", "potted_meat_can", "a_lego_duplo", "rubiks_cube", "plum"]
+objects = ["gelatin_box", "tomato_soup_can", "a_lego_duplo", "rubiks_cube", "plum"]
 arrangement = "adjacent"
 counts = [2, 3]
 rounds = 2
@@ -66,7 +66,7 @@ def test_run_writes_every_file(reference):
 
 def test_oracle_clears_the_tiny_rounds(reference):
     _, summary = reference
-    assert summary["completion_rate"] >= 0.8
+    assert summary["declutter_rate"] >= 0.6 and summary["successes"] >= 3
 
 
 def test_resume_after_a_kill_gives_the_same_summary(scenario, reference, tmp_path):

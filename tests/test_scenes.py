@@ -173,3 +173,11 @@ def test_counts_the_workspace_cannot_hold(library):
     tiny = CellConfig(workspace_half_extents=(0.06, 0.06))
     with pytest.raises(SceneGenerationError, match="workspace cannot hold"):
         generate_scene(_small("unknown-adjacent", 12), 0, library, cell_config=tiny)
+
+
+def test_missing_menagerie_names_the_variable(monkeypatch, tmp_path):
+    from ssargsim.errors import MissingDataError
+
+    monkeypatch.setenv("MENAGERIE_ROOT", str(tmp_path))
+    with pytest.raises(MissingDataError, match="MENAGERIE_ROOT"):
+        Cell(CellConfig())

@@ -101,11 +101,6 @@ def resolve_target(grasp: Grasp, capture: Capture, remaining: set[int], window: 
     return max(set(ids), key=ids.count) if ids else None
 
 
-def _in_bin(cell: Cell, position: np.ndarray) -> bool:
-    (bx, by), (hx, hy, hz) = cell.config.bin_center, cell.config.bin_half_extents
-    return bool(abs(position[0] - bx) <= hx + 0.01 and abs(position[1] - by) <= hy + 0.01 and position[2] < 2 * hz + 0.05)
-
-
 def run_round(
     scenario: Scenario,
     round_index: int,
@@ -162,13 +157,8 @@ def run_round(
                 result = executor.execute(grasp, target, frame_callback=recorder.frame_callback(index) if recorder else None)
                 if result.outcome != metrics.Outcome.UNREACHABLE.value:
                     break
-            poses = cell.object_poses()
-            newly_lost, newly_binned = [], []
-            for k in sorted(remaining):
-                if _in_bin(cell, poses[k - 1]):
-                    newly_binned.append(k)
-                elif poses[k - 1][2] < -0.02 or not cell.in_workspace(poses[k - 1]):
-                    newly_lost.append(k)
+            newly_binned = sorted(set(result.in_bin) & remaining)
+            newly_lost = sorted(set(result.lost) & remaining)
             remaining -= set(newly_lost) | set(newly_binned)
             lost |= set(newly_lost)
             if result.outcome != metrics.Outcome.SUCCESS.value:

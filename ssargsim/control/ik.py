@@ -45,7 +45,7 @@ class IKConfig:
     """Speed limit of every arm joint (rad/s); the UR5e's are pi (base, shoulder, elbow) and 2 pi."""
     table_clearance: float = 0.01
     """Minimum distance (m) between the arm and gripper-body collision geoms and the table top."""
-    finger_table_clearance: float = 0.003
+    finger_table_clearance: float = 0.0005
     """Minimum distance (m) between the finger collision geoms and the table top; smaller than
     `table_clearance` so that low objects can be grasped near the table."""
     collision_detection_distance: float = 0.05

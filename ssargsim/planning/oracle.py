@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ssargsim.control.executor import ExecutorConfig, calibrate_gripper
-from ssargsim.geometry import rotation_between
+from ssargsim.geometry import axis_angle_to_matrix, rotation_between
 from ssargsim.planning.grasp import Grasp
 from ssargsim.planning.observation import Observation
 from ssargsim.planning.pointcloud import observation_points, surface_normal
@@ -35,18 +35,23 @@ class OracleConfig:
     n_angles: int = 18
     """Closing directions tried in [0, pi)."""
     pad_half_width: float = 0.011
+    pad_height: float = 0.035
+    """Length of a finger pad along the approach (m)."""
     """Half width of a finger pad across the closing direction."""
     finger_thickness: float = 0.012
     width_clearance: float = 0.004
     """Added to the measured object width to give the grasp width."""
     opening_margin: float = ExecutorConfig().width_margin
     """What the executor adds to the grasp width when it opens (the fingers' free space)."""
-    max_width: float = GRIPPER_MAX_WIDTH - 0.02
+    max_width: float = GRIPPER_MAX_WIDTH - 0.006
+    """Widest object the oracle grasps (the opening is then clipped to the stroke)."""
     grasp_depth: float = 0.025
     """How far below the top surface the TCP goes (along the approach)."""
-    table_clearance: float = 0.004
+    table_clearance: float = 0.0015
     """Fingertips stay this far above the table."""
     max_candidates: int = 8
+    centre_offsets: tuple[float, ...] = (0.0, -0.2, 0.2, -0.35, 0.35)
+    """Grasp centres along the object's long axis, as fractions of its length."""
     give_up_after: int = 2
     """Failed attempts on an object before it is tried only when nothing else is left."""
 
@@ -99,42 +104,65 @@ class OraclePlanner:
             grasps += self._grasps_for(object_id, scene, scene_ids, viewpoint)
             if len(grasps) >= cfg.max_candidates:
                 break
+        if not grasps and heights:
+            # Nothing fits the stroke: still try the highest object, across its narrowest side.
+            grasps = self._grasps_for(heights[0][1], scene, scene_ids, viewpoint, relaxed=True)
         return grasps[: cfg.max_candidates]
 
-    def _grasps_for(self, object_id: int, scene: np.ndarray, scene_ids: np.ndarray, viewpoint: np.ndarray) -> list[Grasp]:
+    def _grasps_for(
+        self, object_id: int, scene: np.ndarray, scene_ids: np.ndarray, viewpoint: np.ndarray, relaxed: bool = False
+    ) -> list[Grasp]:
+        """Up to three grasps on one object; `relaxed` accepts objects wider than the stroke."""
         cfg = self.config
         target = scene[scene_ids == object_id]
         reach = np.linalg.norm(scene[:, :2] - np.median(target[:, :2], axis=0), axis=1) < 0.2
         others = scene[(scene_ids != object_id) & reach & (scene[:, 2] > 0.003)]  # neighbours, not the table
         top = np.percentile(target[:, 2], 95)
         upper = target[target[:, 2] > top - 0.03]
-        centre_xy = np.median(upper[:, :2], axis=0)
-        near = upper[np.linalg.norm(upper[:, :2] - centre_xy, axis=1) < 0.015]
-        if len(near) < 5:
-            near = upper
-        centre = near[np.argmin(np.linalg.norm(near[:, :2] - centre_xy, axis=1))]
+        candidates = []
+        for centre in self._centres(upper):
+            approach = self._approach(target, centre, viewpoint)
+            for angle in np.linspace(0.0, np.pi, cfg.n_angles, endpoint=False):
+                grasp = self._evaluate(object_id, _frame(approach, angle), centre, target, others, relaxed)
+                if grasp is not None:
+                    candidates.append(grasp)
+        candidates.sort(key=lambda g: -g.quality)
+        # After failures on this object, try its next-best grasps rather than the same one again.
+        skip = 3 * self._failures.get(object_id, 0) % max(1, len(candidates))
+        return (candidates[skip:] + candidates[:skip])[:3]
+
+    def _centres(self, upper: np.ndarray) -> list[np.ndarray]:
+        """Grasp centres on the object's top: its middle and points along its long axis."""
+        xy = upper[:, :2]
+        mean = np.median(xy, axis=0)
+        _, vectors = np.linalg.eigh(np.cov((xy - mean).T))
+        axis = vectors[:, -1]
+        along = (xy - mean) @ axis
+        length = np.percentile(along, 95) - np.percentile(along, 5)
+        centres = []
+        for offset in self.config.centre_offsets:
+            goal = mean + axis * offset * length
+            near = np.linalg.norm(xy - goal, axis=1)
+            if near.min() < 0.01:
+                centres.append(upper[np.argmin(near)])
+        return centres
+
+    def _approach(self, target: np.ndarray, centre: np.ndarray, viewpoint: np.ndarray) -> np.ndarray:
+        """Into the surface along its normal (Eq. 13–14), tilted at most `max_tilt` from vertical."""
+        cfg = self.config
         try:
-            normal = surface_normal(target, centre, viewpoint, cfg.normal_radius)
+            approach = -surface_normal(target, centre, viewpoint, cfg.normal_radius)
         except ValueError:
-            normal = -_DOWN
-        approach = -normal
+            return _DOWN.copy()
         tilt = np.arccos(np.clip(np.dot(approach, _DOWN), -1.0, 1.0))
         if tilt > cfg.max_tilt:
             axis = np.cross(_DOWN, approach)
-            axis /= np.linalg.norm(axis)
-            k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-            approach = (np.eye(3) + np.sin(cfg.max_tilt) * k + (1 - np.cos(cfg.max_tilt)) * k @ k) @ _DOWN
-        candidates = []
-        for angle in np.linspace(0.0, np.pi, cfg.n_angles, endpoint=False):
-            rotation = _frame(approach, angle)
-            grasp = self._evaluate(object_id, rotation, centre, target, others)
-            if grasp is not None:
-                candidates.append(grasp)
-        candidates.sort(key=lambda g: -g.quality)
-        return candidates[:3]
+            approach = axis_angle_to_matrix(axis / np.linalg.norm(axis) * cfg.max_tilt) @ _DOWN
+        return approach
 
     def _evaluate(
-        self, object_id: int, rotation: np.ndarray, centre: np.ndarray, target: np.ndarray, others: np.ndarray
+        self, object_id: int, rotation: np.ndarray, centre: np.ndarray, target: np.ndarray, others: np.ndarray,
+        relaxed: bool = False,
     ) -> Grasp | None:
         """Width, depth and collision check of one closing direction; None if infeasible."""
         cfg = self.config
@@ -151,9 +179,11 @@ class OraclePlanner:
         xs = rel[slab] @ x_axis
         lo, hi = np.percentile(xs, 1), np.percentile(xs, 99)
         width = float(hi - lo)
-        if width > cfg.max_width or width < 0.004:
+        if width < 0.004 or (width > cfg.max_width and not relaxed):
             return None
-        grasp_width = width + cfg.width_clearance
+        too_wide = width > cfg.max_width
+        width = min(width, GRIPPER_MAX_WIDTH - cfg.width_clearance / 2)  # relaxed: the full stroke
+        grasp_width = min(width + cfg.width_clearance, GRIPPER_MAX_WIDTH)
         tip = self._gripper.tip_depth_for_width(grasp_width)  # fingertips reach further as they close
         mid = centre + x_axis * (lo + hi) / 2.0
         tcp = mid + z_axis * depth
@@ -173,8 +203,17 @@ class OraclePlanner:
             between = np.abs(ox) <= width / 2.0
             collisions = int(np.count_nonzero(in_x & in_y & in_z)) + int(np.count_nonzero(between & in_y & (oz < 0.0) & (oz > -0.005)))
         tilt = np.arccos(np.clip(-z_axis[2], -1, 1))
-        quality = float(np.clip(1.0 - width / GRIPPER_MAX_WIDTH, 0, 1) * 0.5 + 0.5 * (1 - tilt / np.pi))
+        # How much of the pads' length the object fills (a thin handle gives little to hold).
+        tip_along = float((tcp - centre) @ z_axis) + tip
+        held = along_z[slab]
+        overlap = min(tip_along, float(held.max())) - max(tip_along - cfg.pad_height, float(held.min()))
+        contact = float(np.clip(overlap / cfg.pad_height, 0.0, 1.0))
+        quality = float(
+            0.35 * np.clip(1.0 - width / GRIPPER_MAX_WIDTH, 0, 1) + 0.25 * (1 - tilt / np.pi) + 0.4 * contact
+        )
         if collisions:
             quality *= 0.2 / (1 + collisions / 10)
+        if too_wide:
+            quality *= 0.01 * (1.0 - min(1.0, (hi - lo - cfg.max_width) / cfg.max_width))
         return Grasp.from_pose(tcp, rotation, grasp_width, quality=quality, target=object_id,
                                info={"object_width": width, "collision_points": collisions})

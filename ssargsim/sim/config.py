@@ -65,5 +65,5 @@ class CellConfig:
     render_samples: int = 0
     """Offscreen multisampling; 0 keeps depth and segmentation edges exact (and renders faster)."""
     camera: CameraConfig = field(default_factory=CameraConfig)
-    overview_camera_pos: tuple[float, float, float] = (1.25, -0.75, 0.8)
-    overview_look_at: tuple[float, float, float] = (0.35, 0.1, 0.05)
+    overview_camera_pos: tuple[float, float, float] = (1.45, -1.05, 1.05)
+    overview_look_at: tuple[float, float, float] = (0.25, 0.05, 0.15)

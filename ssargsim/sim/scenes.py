@@ -53,6 +53,9 @@ class GenerationConfig:
     rest_linear_speed: float = 0.01
     rest_angular_speed: float = 0.15
     max_tries: int = 12
+    top_graspable_width: float | None = 0.075
+    """Adjacent scenes prefer resting poses whose top view is at most this wide in some direction
+    (a top-down grasp fits the 85 mm stroke); None allows any pose. Stacked piles tumble freely."""
     orientation_tries: int = 8
     """Resting orientations (and yaws) tried for an object before a try is given up."""
     packing_jitter: float = 0.03
@@ -203,10 +206,29 @@ class _TopView:
         return self.origin + (np.array([c, r]) - lo) * self.res
 
 
-def _oriented(asset: ObjectAsset, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """A stable resting orientation with a random yaw; returns (rotation, rotated hull vertices)."""
+def top_view_width(points: np.ndarray, directions: int = 90) -> float:
+    """Smallest width (m) of a point set's top-view projection over closing directions."""
+    angles = np.linspace(0.0, np.pi, directions, endpoint=False)
+    axes = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    projected = points[:, :2] @ axes.T
+    return float(np.min(projected.max(axis=0) - projected.min(axis=0)))
+
+
+def _oriented(
+    asset: ObjectAsset, rng: np.random.Generator, config: GenerationConfig, prefer_graspable: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """A stable resting orientation with a random yaw; returns (rotation, rotated hull vertices).
+
+    With `prefer_graspable`, resting poses in which a top-down grasp fits the gripper are chosen
+    when the object has any.
+    """
     quats = np.array([q for q, _ in asset.stable_poses], dtype=float)
     probs = np.array([p for _, p in asset.stable_poses], dtype=float)
+    if prefer_graspable and config.top_graspable_width is not None:
+        verts = _hull_vertices(asset)
+        graspable = np.array([top_view_width(verts @ quat_to_matrix(q).T) <= config.top_graspable_width for q in quats])
+        if graspable.any():
+            probs = probs * graspable
     k = rng.choice(len(quats), p=probs / probs.sum())
     yaw = rng.uniform(-np.pi, np.pi)
     rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
@@ -266,7 +288,7 @@ def _layout(
     placed: list[PlacedObject] = []
     for index, asset in enumerate(assets[i] for i in order):
         for _ in range(config.orientation_tries):
-            rotation, verts = _oriented(asset, rng)
+            rotation, verts = _oriented(asset, rng, config, prefer_graspable=arrangement == "adjacent")
             mask, lo = view.footprint(verts[:, :2])
             anchor = (
                 _base_anchor(view, mask, gap_cells, index == 0, rng, config)

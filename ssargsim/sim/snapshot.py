@@ -55,8 +55,24 @@ def write_capture(capture: Capture, out: Path) -> None:
     (out / "camera.json").write_text(json.dumps(camera, indent=1))
 
 
+def contact_sheet(overview: np.ndarray, capture: Capture, width: int = 1600) -> np.ndarray:
+    """One BGR picture: the cell from the side, and the camera's RGB, depth and segmentation."""
+    half = width // 2
+    h = int(round(half * capture.rgb.shape[0] / capture.rgb.shape[1]))
+    tiles = [
+        cv2.resize(overview[..., ::-1], (half, h)),
+        cv2.resize(capture.rgb[..., ::-1], (half, h)),
+        cv2.resize(colorize_depth(capture.depth), (half, h), interpolation=cv2.INTER_NEAREST),
+        cv2.resize(colorize_segmentation(capture.segmentation), (half, h), interpolation=cv2.INTER_NEAREST),
+    ]
+    labels = ("cell (overview camera)", "D435i colour", "robust depth (Eq. 1)", "ground-truth instances")
+    for tile, label in zip(tiles, labels):
+        cv2.putText(tile, label, (12, 32), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (255, 255, 255), 2, cv2.LINE_AA)
+    return np.vstack([np.hstack(tiles[:2]), np.hstack(tiles[2:])])
+
+
 def write_scene_snapshot(scene: Scene, cell: Cell, out: Path, rng: np.random.Generator) -> Capture:
-    """scene.json, the capture files of `write_capture`, and overview.png."""
+    """scene.json, the capture files of `write_capture`, overview.png and sheet.png (all four)."""
     out.mkdir(parents=True, exist_ok=True)
     scene.save(out / "scene.json")
     rig = CameraRig(cell.model, cell.camera_id, cell.config.camera, cell.geom_object_id)
@@ -65,9 +81,11 @@ def write_scene_snapshot(scene: Scene, cell: Cell, out: Path, rng: np.random.Gen
     finally:
         rig.close()
     write_capture(capture, out)
-    overview = OverviewRenderer(cell.model, 1280, 960)
+    renderer = OverviewRenderer(cell.model, 1280, 720)
     try:
-        cv2.imwrite(str(out / "overview.png"), overview.render(cell.data)[..., ::-1])
+        overview = renderer.render(cell.data)
     finally:
-        overview.close()
+        renderer.close()
+    cv2.imwrite(str(out / "overview.png"), overview[..., ::-1])
+    cv2.imwrite(str(out / "sheet.png"), contact_sheet(overview, capture))
     return capture
