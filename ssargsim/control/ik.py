@@ -21,7 +21,7 @@ import numpy as np
 
 from ssargsim.errors import SsargsimError
 from ssargsim.geometry import axis_angle_to_matrix, matrix_to_axis_angle, rotation_angle
-from ssargsim.sim.cell import ARM_JOINTS, ARM_PREFIX, GRIPPER_PREFIX, TABLE_GEOM, TCP_SITE, build_spec
+from ssargsim.sim.cell import ARM_JOINTS, ARM_PREFIX, GRIPPER_PREFIX, TABLE_GEOM, TCP_SITE, build_spec, has_ancestor
 from ssargsim.sim.config import CellConfig
 
 
@@ -335,7 +335,7 @@ def robot_collision_geoms(model: mujoco.MjModel) -> tuple[list[int], list[int]]:
             continue
         if not model.body(body).name.startswith(ARM_PREFIX):
             continue
-        is_finger = body != gripper_root and _descends_from(model, body, gripper_root)
+        is_finger = body != gripper_root and has_ancestor(model, body, gripper_root)
         (finger_geoms if is_finger else body_geoms).append(g)
     return body_geoms, finger_geoms
 
@@ -346,10 +346,3 @@ def _trajectory(
     qd = np.diff(np.vstack([q_start[None, :], qs]), axis=0) / dt
     return JointTrajectory(qs, qd, dt, pos_err, rot_err, converged)
 
-
-def _descends_from(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
-    while body > 0:
-        if body == ancestor:
-            return True
-        body = int(model.body_parentid[body])
-    return False

@@ -45,8 +45,8 @@ class OracleConfig:
     """What the executor adds to the grasp width when it opens (the fingers' free space)."""
     max_width: float = GRIPPER_MAX_WIDTH - 0.006
     """Widest object the oracle grasps (the opening is then clipped to the stroke)."""
-    grasp_depth: float = 0.025
-    """How far below the top surface the TCP goes (along the approach)."""
+    grasp_depths: tuple[float, ...] = (0.025, 0.045, 0.07)
+    """How far below the top surface the TCP may go (along the approach)."""
     table_clearance: float = 0.0015
     """Fingertips stay this far above the table."""
     max_candidates: int = 8
@@ -123,9 +123,10 @@ class OraclePlanner:
         for centre in self._centres(upper):
             approach = self._approach(target, centre, viewpoint)
             for angle in np.linspace(0.0, np.pi, cfg.n_angles, endpoint=False):
-                grasp = self._evaluate(object_id, _frame(approach, angle), centre, target, others, relaxed)
-                if grasp is not None:
-                    candidates.append(grasp)
+                for depth in cfg.grasp_depths:
+                    grasp = self._evaluate(object_id, _frame(approach, angle), centre, target, others, depth, relaxed)
+                    if grasp is not None:
+                        candidates.append(grasp)
         candidates.sort(key=lambda g: -g.quality)
         # After failures on this object, try its next-best grasps rather than the same one again.
         skip = 3 * self._failures.get(object_id, 0) % max(1, len(candidates))
@@ -162,7 +163,7 @@ class OraclePlanner:
 
     def _evaluate(
         self, object_id: int, rotation: np.ndarray, centre: np.ndarray, target: np.ndarray, others: np.ndarray,
-        relaxed: bool = False,
+        depth: float, relaxed: bool = False,
     ) -> Grasp | None:
         """Width, depth and collision check of one closing direction; None if infeasible."""
         cfg = self.config
@@ -170,7 +171,6 @@ class OraclePlanner:
         rel = target - centre
         along_y, along_z = rel @ y_axis, rel @ z_axis
         # Points the pads can touch: the slab across the pads, from the top down to the fingertips.
-        depth = cfg.grasp_depth
         width_guess = cfg.max_width
         tip = self._gripper.tip_depth_for_width(width_guess)
         slab = (np.abs(along_y) < cfg.pad_half_width) & (along_z > -0.01) & (along_z < depth + tip)
@@ -208,8 +208,10 @@ class OraclePlanner:
         held = along_z[slab]
         overlap = min(tip_along, float(held.max())) - max(tip_along - cfg.pad_height, float(held.min()))
         contact = float(np.clip(overlap / cfg.pad_height, 0.0, 1.0))
+        reach = float(np.clip(((tcp - centre) @ z_axis) / max(cfg.grasp_depths), 0.0, 1.0))  # deeper holds better
         quality = float(
-            0.35 * np.clip(1.0 - width / GRIPPER_MAX_WIDTH, 0, 1) + 0.25 * (1 - tilt / np.pi) + 0.4 * contact
+            0.3 * np.clip(1.0 - width / GRIPPER_MAX_WIDTH, 0, 1) + 0.2 * (1 - tilt / np.pi) + 0.35 * contact
+            + 0.15 * reach
         )
         if collisions:
             quality *= 0.2 / (1 + collisions / 10)

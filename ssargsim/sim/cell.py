@@ -215,9 +215,9 @@ class Cell:
         gripper_root = m.body(f"{GRIPPER_PREFIX}base_mount").id
         arm_root = m.body(ARM_PREFIX + "base").id
         self.robot_body_ids = np.array(
-            [b for b in range(m.nbody) if _has_ancestor(m, b, arm_root) or _has_ancestor(m, b, gripper_root)]
+            [b for b in range(m.nbody) if has_ancestor(m, b, arm_root) or has_ancestor(m, b, gripper_root)]
         )
-        self.gripper_body_ids = np.array([b for b in range(m.nbody) if _has_ancestor(m, b, gripper_root)])
+        self.gripper_body_ids = np.array([b for b in range(m.nbody) if has_ancestor(m, b, gripper_root)])
         self.reset_home()
 
     def reset_home(self) -> None:
@@ -243,7 +243,8 @@ class Cell:
         return bool(abs(position[0] - cx) <= hx + margin and abs(position[1] - cy) <= hy + margin)
 
 
-def _has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+def has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+    """True if `ancestor` is `body` or one of its parents in the kinematic tree."""
     while body > 0:
         if body == ancestor:
             return True
