@@ -10,8 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from ssargsim.control.executor import ExecutionResult, Executor, ExecutorConfig, calibrate_gripper
-from ssargsim.control.ik import IKConfig
+from ssargsim.control.config import ExecutorConfig, IKConfig
+from ssargsim.control.executor import ExecutionResult, Executor, calibrate_gripper
 from ssargsim.planning.grasp import Grasp
 from ssargsim.sim.cell import GRIPPER_PREFIX, Cell, PlacedObject
 from ssargsim.sim.config import CellConfig

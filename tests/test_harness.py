@@ -8,7 +8,6 @@ import pytest
 
 from ssargsim.bench.harness import RunFolder, resolve_target, run_benchmark
 from ssargsim.errors import SsargsimError, UnknownPlannerError
-from ssargsim.planning.grasp import Grasp
 from ssargsim.planning.registry import available_planners, make_planner, register_planner
 from ssargsim.sim.camera import CameraRig
 from ssargsim.sim.objects import ObjectLibrary

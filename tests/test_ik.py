@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from ssargsim.control.ik import ArmIK, IKConfig, trapezoid_profile
+from ssargsim.control.config import IKConfig
+from ssargsim.control.ik import ArmIK, trapezoid_profile
 from ssargsim.geometry import axis_angle_to_matrix, rotation_angle
 from ssargsim.sim.config import CellConfig
 

@@ -26,17 +26,18 @@ from tqdm import tqdm
 from ssargsim.bench import metrics
 from ssargsim.bench.provenance import provenance
 from ssargsim.bench.video import RoundRecorder
-from ssargsim.control.executor import Executor, ExecutorConfig
+from ssargsim.control.config import ExecutorConfig
+from ssargsim.control.executor import Executor
 from ssargsim.errors import SsargsimError
 from ssargsim.planning.grasp import Grasp
 from ssargsim.planning.observation import GroundTruth, Observation
 from ssargsim.planning.registry import make_planner
 from ssargsim.sim.camera import CameraRig, Capture
 from ssargsim.sim.cell import Cell
-from ssargsim.sim.config import CellConfig
+from ssargsim.sim.config import CellConfig, GenerationConfig
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import Scenario
-from ssargsim.sim.scenes import GenerationConfig, build_cell, generate_scene
+from ssargsim.sim.scenes import build_cell, generate_scene
 
 
 @dataclass(frozen=True)
@@ -310,7 +311,6 @@ def run_benchmark(
     n_attempts = len(folder.attempts())
 
     def finish(result: RoundResult, stream_attempts: bool) -> None:
-        nonlocal n_attempts
         if not stream_attempts:
             for record in result.attempts:
                 folder.append_attempt(record)

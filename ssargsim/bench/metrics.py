@@ -26,32 +26,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from enum import Enum
 from numbers import Integral, Real
 from typing import Any
+
+from ssargsim.outcomes import Outcome
 
 Z_95 = 1.959964
 """Standard-normal quantile of a two-sided 95% interval."""
 
 OVERALL = "overall"
 """Key of the all-scenarios entry returned by `summarize_by_scenario`."""
-
-
-class Outcome(str, Enum):
-    """How one grasp attempt ended; the values are the strings stored in attempt records."""
-
-    SUCCESS = "success"
-    """Exactly the target object was lifted and removed."""
-    MISSED = "missed"
-    """The gripper closed without holding an object."""
-    SLIPPED = "slipped"
-    """An object was held but dropped during lift or transport."""
-    MULTI_PICK = "multi_pick"
-    """More than one object was lifted at once."""
-    UNREACHABLE = "unreachable"
-    """IK or motion planning found no path; the grasp was not executed."""
-    PHYSICS_ERROR = "physics_error"
-    """The simulation diverged during the attempt."""
 
 
 FAILURE_OUTCOMES = frozenset(outcome for outcome in Outcome if outcome is not Outcome.SUCCESS)

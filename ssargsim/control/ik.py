@@ -19,6 +19,7 @@ import mink
 import mujoco
 import numpy as np
 
+from ssargsim.control.config import IKConfig
 from ssargsim.errors import SsargsimError
 from ssargsim.geometry import axis_angle_to_matrix, matrix_to_axis_angle, rotation_angle
 from ssargsim.sim.cell import ARM_JOINTS, ARM_PREFIX, GRIPPER_PREFIX, TABLE_GEOM, TCP_SITE, build_spec, has_ancestor
@@ -27,45 +28,6 @@ from ssargsim.sim.config import CellConfig
 
 class IKError(SsargsimError):
     """The IK quadratic program had no solution."""
-
-
-@dataclass(frozen=True)
-class IKConfig:
-    """Weights, limits and tolerances of the differential IK (SI units: m, rad, s)."""
-
-    position_cost: float = 1.0
-    """FrameTask weight of the TCP position error (per m)."""
-    orientation_cost: float = 1.0
-    """FrameTask weight of the TCP orientation error (per rad)."""
-    posture_cost: float = 1e-3
-    """PostureTask weight pulling the arm toward the home keyframe (per rad); a regulariser."""
-    lm_damping: float = 1e-3
-    """Levenberg-Marquardt damping of the frame task (robustness near singularities)."""
-    joint_speed_limit: float = math.pi
-    """Speed limit of every arm joint (rad/s); the UR5e's are pi (base, shoulder, elbow) and 2 pi."""
-    table_clearance: float = 0.01
-    """Minimum distance (m) between the arm and gripper-body collision geoms and the table top."""
-    finger_table_clearance: float = 0.0005
-    """Minimum distance (m) between the finger collision geoms and the table top; smaller than
-    `table_clearance` so that low objects can be grasped near the table."""
-    collision_detection_distance: float = 0.05
-    """Distance (m) below which the table-clearance limits become active."""
-    solver: str = "daqp"
-    iteration_dt: float = 0.02
-    """Step (s) of one `solve_pose` iteration; with the speed limit it bounds each update."""
-    max_iterations: int = 300
-    """Iteration cap of `solve_pose`."""
-    stop_position_error: float = 1e-4
-    """`solve_pose` stops once the position (m) and rotation errors are both below these."""
-    stop_rotation_error: float = 1e-3
-    reach_position_tol: float = 0.005
-    """A pose is reachable if the IK ends within this position error (m) ..."""
-    reach_rotation_tol: float = math.radians(3.0)
-    """... and this rotation error (rad)."""
-    control_rate: float = 50.0
-    """Rate (Hz) of the joint trajectories produced by `track_line` and `joint_line`."""
-    max_settle_ticks: int = 25
-    """Extra ticks `track_line` may append, holding the final target, until it converges."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ssargsim.control.executor import ExecutorConfig, calibrate_gripper
+from ssargsim.control.config import ExecutorConfig
+from ssargsim.control.executor import calibrate_gripper
 from ssargsim.geometry import axis_angle_to_matrix, rotation_between
 from ssargsim.planning.grasp import Grasp
 from ssargsim.planning.observation import Observation
@@ -187,10 +188,13 @@ class OraclePlanner:
         tip = self._gripper.tip_depth_for_width(grasp_width)  # fingertips reach further as they close
         mid = centre + x_axis * (lo + hi) / 2.0
         tcp = mid + z_axis * depth
-        tip_z = (tcp + z_axis * tip)[2]
+        opening = min(GRIPPER_MAX_WIDTH, grasp_width + cfg.opening_margin)
+        # Lowest fingertip corner: a tilted gripper dips one finger below the TCP axis.
+        tip_z = (tcp + z_axis * tip)[2] - abs(x_axis[2]) * (opening / 2 + cfg.finger_thickness) - abs(
+            y_axis[2]
+        ) * cfg.pad_half_width
         if tip_z < cfg.table_clearance:  # back off along the approach until the tips clear the table
             tcp = tcp - z_axis * (cfg.table_clearance - tip_z) / max(1e-3, -z_axis[2])
-        opening = min(GRIPPER_MAX_WIDTH, grasp_width + cfg.opening_margin)
         # Collision: points of other objects inside the two finger volumes as the gripper descends.
         collisions = 0
         if len(others):

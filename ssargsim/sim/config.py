@@ -67,3 +67,37 @@ class CellConfig:
     camera: CameraConfig = field(default_factory=CameraConfig)
     overview_camera_pos: tuple[float, float, float] = (1.45, -1.05, 1.05)
     overview_look_at: tuple[float, float, float] = (0.25, 0.05, 0.15)
+
+
+@dataclass(frozen=True)
+class GenerationConfig:
+    """Parameters of the pile generator (metres, seconds)."""
+
+    grid_resolution: float = 0.002
+    """Cell size of the top-view occupancy grid."""
+    adjacent_gap: float = 0.002
+    """Largest planned gap between a new object and the pile (the check allows 1 cm)."""
+    neighbour_distance: float = 0.01
+    """Adjacent check: every object has a neighbour within this distance."""
+    overlap_tolerance: float = 0.05
+    """Adjacent check: largest top-view overlap, as a fraction of the smaller footprint."""
+    stacked_fraction: float = 0.30
+    """Stacked check: least fraction of objects resting on other objects."""
+    stacked_base_fraction: float = 0.5
+    """Fraction of a stacked pile's objects laid out as the base layer."""
+    drop_support: float = 0.6
+    """Least fraction of a dropped object's footprint that lies over the pile."""
+    drop_clearance: float = 0.01
+    """Height above the pile from which upper objects are released."""
+    settle_max_time: float = 3.0
+    settle_min_time: float = 0.4
+    rest_linear_speed: float = 0.01
+    rest_angular_speed: float = 0.15
+    max_tries: int = 40
+    top_graspable_width: float | None = 0.075
+    """Adjacent scenes prefer resting poses whose top view is at most this wide in some direction
+    (a top-down grasp fits the 85 mm stroke); None allows any pose. Stacked piles tumble freely."""
+    orientation_tries: int = 8
+    """Resting orientations (and yaws) tried for an object before a try is given up."""
+    packing_jitter: float = 0.03
+    """Randomness (m) in choosing how close to the pile centre a base-layer object goes."""

@@ -23,43 +23,9 @@ import trimesh
 from ssargsim.errors import PhysicsError, SceneGenerationError
 from ssargsim.geometry import quat_to_matrix, matrix_to_quat
 from ssargsim.sim.cell import Cell, PlacedObject
-from ssargsim.sim.config import CellConfig
+from ssargsim.sim.config import CellConfig, GenerationConfig
 from ssargsim.sim.objects import ObjectAsset, ObjectLibrary
 from ssargsim.sim.scenario import Scenario
-
-
-@dataclass(frozen=True)
-class GenerationConfig:
-    """Parameters of the pile generator (metres, seconds)."""
-
-    grid_resolution: float = 0.002
-    """Cell size of the top-view occupancy grid."""
-    adjacent_gap: float = 0.002
-    """Largest planned gap between a new object and the pile (the check allows 1 cm)."""
-    neighbour_distance: float = 0.01
-    """Adjacent check: every object has a neighbour within this distance."""
-    overlap_tolerance: float = 0.05
-    """Adjacent check: largest top-view overlap, as a fraction of the smaller footprint."""
-    stacked_fraction: float = 0.30
-    """Stacked check: least fraction of objects resting on other objects."""
-    stacked_base_fraction: float = 0.5
-    """Fraction of a stacked pile's objects laid out as the base layer."""
-    drop_support: float = 0.6
-    """Least fraction of a dropped object's footprint that lies over the pile."""
-    drop_clearance: float = 0.01
-    """Height above the pile from which upper objects are released."""
-    settle_max_time: float = 3.0
-    settle_min_time: float = 0.4
-    rest_linear_speed: float = 0.01
-    rest_angular_speed: float = 0.15
-    max_tries: int = 12
-    top_graspable_width: float | None = 0.075
-    """Adjacent scenes prefer resting poses whose top view is at most this wide in some direction
-    (a top-down grasp fits the 85 mm stroke); None allows any pose. Stacked piles tumble freely."""
-    orientation_tries: int = 8
-    """Resting orientations (and yaws) tried for an object before a try is given up."""
-    packing_jitter: float = 0.03
-    """Randomness (m) in choosing how close to the pile centre a base-layer object goes."""
 
 
 @dataclass(frozen=True)
@@ -335,7 +301,7 @@ def settle(cell: Cell, config: GenerationConfig) -> float:
 
 def contact_graph(cell: Cell) -> tuple[np.ndarray, dict[int, set[int]], dict[int, set[int]]]:
     """Who touches what: (on_table[N] bool, resting_on {id: ids below}, touching {id: ids})."""
-    m, d = cell.model, cell.data
+    d = cell.data
     n = len(cell.objects)
     on_table = np.zeros(n + 1, dtype=bool)
     below: dict[int, set[int]] = {k: set() for k in range(1, n + 1)}
