@@ -33,6 +33,8 @@ class OracleConfig:
     normal_radius: float = 0.02
     max_tilt: float = np.deg2rad(30.0)
     """Largest angle between the approach and straight down."""
+    low_object_height: float = 0.035
+    """Objects whose top is below this (m) are approached straight down."""
     n_angles: int = 18
     """Closing directions tried in [0, pi)."""
     pad_half_width: float = 0.011
@@ -121,8 +123,9 @@ class OraclePlanner:
         top = np.percentile(target[:, 2], 95)
         upper = target[target[:, 2] > top - 0.03]
         candidates = []
+        low = top < cfg.low_object_height  # flat things: normals are noise, come straight down
         for centre in self._centres(upper):
-            approach = self._approach(target, centre, viewpoint)
+            approach = _DOWN.copy() if low else self._approach(target, centre, viewpoint)
             for angle in np.linspace(0.0, np.pi, cfg.n_angles, endpoint=False):
                 for depth in cfg.grasp_depths:
                     grasp = self._evaluate(object_id, _frame(approach, angle), centre, target, others, depth, relaxed)
