@@ -102,11 +102,16 @@ class OraclePlanner:
         viewpoint = observation.T_base_camera[:3, 3]
         scene = points[valid]
         scene_ids = seg[valid]
-        grasps: list[Grasp] = []
+        # Collision-free strategy: the highest object first, unless its fingers would land on a
+        # neighbour; then the next object whose grasp is free goes before it.
+        clear: list[Grasp] = []
+        blocked: list[Grasp] = []
         for _, object_id in heights:
-            grasps += self._grasps_for(object_id, scene, scene_ids, viewpoint)
-            if len(grasps) >= cfg.max_candidates:
+            found = self._grasps_for(object_id, scene, scene_ids, viewpoint)
+            (clear if found and found[0].info["collision_points"] == 0 else blocked).extend(found)
+            if len(clear) >= cfg.max_candidates:
                 break
+        grasps = clear + blocked
         if not grasps and heights:
             # Nothing fits the stroke: still try the highest object, across its narrowest side.
             grasps = self._grasps_for(heights[0][1], scene, scene_ids, viewpoint, relaxed=True)
@@ -132,6 +137,11 @@ class OraclePlanner:
                     if grasp is not None:
                         candidates.append(grasp)
         candidates.sort(key=lambda g: -g.quality)
+        distinct: list[Grasp] = []
+        for g in candidates:  # drop near-duplicates (same pose from several centres or depths)
+            if all(np.linalg.norm(g.as_vector() - d.as_vector()) > 0.01 for d in distinct):
+                distinct.append(g)
+        candidates = distinct
         # After failures on this object, try its next-best grasps rather than the same one again.
         skip = 3 * self._failures.get(object_id, 0) % max(1, len(candidates))
         return (candidates[skip:] + candidates[:skip])[:3]
