@@ -51,7 +51,7 @@ class HarnessConfig:
     """Grasps of a plan tried, best first, until one is reachable."""
     video: bool = False
     video_size: tuple[int, int] = (640, 480)
-    video_fps: int = 30
+    video_fps: int = 15
 
 
 @dataclass(frozen=True)

@@ -17,14 +17,19 @@ if TYPE_CHECKING:
 
 
 class OverviewRenderer:
-    """Renders the cell from the overview camera (RGB, uint8)."""
+    """Renders the cell from the overview camera (RGB, uint8).
 
-    def __init__(self, model: mujoco.MjModel, width: int = 640, height: int = 480):
+    Shadows triple the cost of a frame on a CPU renderer, so videos go without them.
+    """
+
+    def __init__(self, model: mujoco.MjModel, width: int = 640, height: int = 480, shadows: bool = False):
+        self.shadows = shadows
         self._renderer = mujoco.Renderer(model, height=height, width=width)
         self._camera = model.camera(OVERVIEW_CAMERA).id
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
         self._renderer.update_scene(data, camera=self._camera)
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.shadows
         return self._renderer.render().copy()
 
     def close(self) -> None:

@@ -65,8 +65,8 @@ class CellConfig:
     render_samples: int = 0
     """Offscreen multisampling; 0 keeps depth and segmentation edges exact (and renders faster)."""
     camera: CameraConfig = field(default_factory=CameraConfig)
-    overview_camera_pos: tuple[float, float, float] = (1.45, -1.05, 1.05)
-    overview_look_at: tuple[float, float, float] = (0.25, 0.05, 0.15)
+    overview_camera_pos: tuple[float, float, float] = (1.2, -0.75, 0.8)
+    overview_look_at: tuple[float, float, float] = (0.3, 0.1, 0.1)
 
 
 @dataclass(frozen=True)

@@ -81,7 +81,7 @@ def write_scene_snapshot(scene: Scene, cell: Cell, out: Path, rng: np.random.Gen
     finally:
         rig.close()
     write_capture(capture, out)
-    renderer = OverviewRenderer(cell.model, 1280, 720)
+    renderer = OverviewRenderer(cell.model, 1280, 720, shadows=True)
     try:
         overview = renderer.render(cell.data)
     finally:
