@@ -6,7 +6,7 @@ bound of the benchmark and the executor's acceptance test.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -55,6 +55,11 @@ class OracleConfig:
     max_candidates: int = 8
     centre_offsets: tuple[float, ...] = (0.0, -0.2, 0.2, -0.35, 0.35)
     """Grasp centres along the object's long axis, as fractions of its length."""
+    comfortable_width: float = 0.07
+    near_stroke_penalty: float = 0.5
+    """Quality lost, linearly from `comfortable_width` to the full stroke (a fraction)."""
+    offset_weight: float = 0.3
+    """Quality lost by a grasp at the object's rim rather than over its centre."""
     give_up_after: int = 2
     """Failed attempts on an object before it is tried only when nothing else is left."""
 
@@ -129,13 +134,17 @@ class OraclePlanner:
         upper = target[target[:, 2] > top - 0.03]
         candidates = []
         low = top < cfg.low_object_height  # flat things: normals are noise, come straight down
+        centroid = np.median(target[:, :2], axis=0)  # top-view centre: close to the centre of mass
+        spread = max(0.02, float(np.percentile(np.linalg.norm(target[:, :2] - centroid, axis=1), 90)))
         for centre in self._centres(upper):
             approach = _DOWN.copy() if low else self._approach(target, centre, viewpoint)
             for angle in np.linspace(0.0, np.pi, cfg.n_angles, endpoint=False):
                 for depth in cfg.grasp_depths:
                     grasp = self._evaluate(object_id, _frame(approach, angle), centre, target, others, depth, relaxed)
                     if grasp is not None:
-                        candidates.append(grasp)
+                        # Off-centre grasps turn the object in the fingers as it lifts.
+                        offset = np.linalg.norm(np.asarray(grasp.position[:2]) - centroid) / spread
+                        candidates.append(replace(grasp, quality=grasp.quality * (1.0 - cfg.offset_weight * min(1.0, offset))))
         candidates.sort(key=lambda g: -g.quality)
         distinct: list[Grasp] = []
         for g in candidates:  # drop near-duplicates (same pose from several centres or depths)
@@ -232,6 +241,9 @@ class OraclePlanner:
         )
         if collisions:
             quality *= 0.2 / (1 + collisions / 10)
+        # Grasps that need nearly the whole stroke leave no room for error: later, if at all.
+        quality *= 1.0 - cfg.near_stroke_penalty * float(np.clip((grasp_width - cfg.comfortable_width) / (
+            GRIPPER_MAX_WIDTH - cfg.comfortable_width), 0.0, 1.0))
         if too_wide:
             quality *= 0.01 * (1.0 - min(1.0, (hi - lo - cfg.max_width) / cfg.max_width))
         return Grasp.from_pose(tcp, rotation, grasp_width, quality=quality, target=object_id,
