@@ -155,3 +155,30 @@ def test_oracle_targets_the_highest_object_and_fits_the_stroke():
             tops[k] = np.percentile(pts[:, 2], 95)
     assert tops[best.target] >= max(tops.values()) - 0.01
     assert resolve_target(replace(best, target=None), capture, ids) == best.target
+
+
+def test_a_physics_error_ends_the_round_cleanly(scenario, monkeypatch):
+    from ssargsim.bench.harness import run_round
+    from ssargsim.control.executor import ExecutionResult, Executor
+
+    def diverge(self, grasp, target, frame_callback=None):
+        return ExecutionResult(outcome="physics_error", target=target, error="NaN in qacc (injected)")
+
+    monkeypatch.setattr(Executor, "execute", diverge)
+    result = run_round(scenario, 0, scenario.seed, "oracle")
+    assert [a["outcome"] for a in result.attempts] == ["physics_error"]
+    assert result.record["end_reason"] == "physics_error" and not result.record["cleared"]
+    assert result.attempts[0]["error"] == "NaN in qacc (injected)"
+
+
+def test_an_empty_plan_ends_the_round(scenario):
+    from ssargsim.bench.harness import run_round
+
+    @register_planner("test-nothing")
+    class Nothing:
+        def plan(self, observation):
+            return []
+
+    result = run_round(scenario, 0, scenario.seed, "test-nothing")
+    assert result.attempts == [] and result.record["end_reason"] == "planner_empty"
+    assert result.record["remaining"] == [1, 2]

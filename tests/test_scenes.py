@@ -181,3 +181,46 @@ def test_missing_menagerie_names_the_variable(monkeypatch, tmp_path):
     monkeypatch.setenv("MENAGERIE_ROOT", str(tmp_path))
     with pytest.raises(MissingDataError, match="MENAGERIE_ROOT"):
         Cell(CellConfig())
+
+
+def test_unknown_object_in_a_scenario(library, tmp_path):
+    from ssargsim.errors import UnknownObjectError
+    from ssargsim.sim.scenario import load_scenario_file
+
+    f = tmp_path / "bad.toml"
+    f.write_text('[groups.g]\nobjects = ["apple", "appel"]\narrangement = "adjacent"\ncounts = [2]\nrounds = 1\n')
+    with pytest.raises(UnknownObjectError, match="appel"):
+        generate_scene(load_scenario_file(f)["g"], 0, library)
+
+
+def test_scene_command_writes_every_file(tmp_path):
+    import json
+
+    from ssargsim.cli import main
+
+    f = tmp_path / "two.toml"
+    f.write_text('[groups.two]\nobjects = ["apple", "lemon"]\narrangement = "adjacent"\ncounts = [2]\nrounds = 1\n')
+    out = tmp_path / "scene"
+    assert main(["scene", "--scenario", f"{f}:two", "--round", "0", "--seed", "3", "--out", str(out)]) == 0
+    for name in ("scene.json", "rgb.png", "depth.npy", "depth.png", "segmentation.npy", "segmentation.png",
+                 "camera.json", "overview.png", "sheet.png"):
+        assert (out / name).is_file(), name
+    depth = np.load(out / "depth.npy")
+    seg = np.load(out / "segmentation.npy")
+    assert depth.shape == (720, 1280) and depth.dtype == np.float32
+    assert seg.dtype == np.int32 and set(np.unique(seg)) == {0, 1, 2}
+    camera = json.loads((out / "camera.json").read_text())
+    assert np.array(camera["K"]).shape == (3, 3) and np.array(camera["T_base_camera"]).shape == (4, 4)
+    scene = json.loads((out / "scene.json").read_text())
+    assert [o["id"] for o in scene["objects"]] == [1, 2] and len(scene["objects"][0]["pose"]) == 7
+    # Replaying the written scene reproduces it.
+    again = tmp_path / "replay"
+    assert main(["scene", "--replay", str(out / "scene.json"), "--out", str(again)]) == 0
+    np.testing.assert_array_equal(np.load(again / "segmentation.npy"), seg)
+
+
+def test_scene_command_reports_bad_input(capsys):
+    from ssargsim.cli import main
+
+    assert main(["scene", "--scenario", "no-such-group", "--out", "/tmp/unused"]) == 1
+    assert "unknown scenario 'no-such-group'" in capsys.readouterr().err
