@@ -78,7 +78,8 @@ def _scenarios(refs: list[str]):
 def cmd_run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from ssargsim.bench.harness import HarnessConfig, run_benchmark
+    from ssargsim.bench.config import HarnessConfig
+    from ssargsim.bench.harness import run_benchmark
 
     config = replace(HarnessConfig(), video=args.video)
     summary = run_benchmark(
@@ -94,7 +95,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     """A quick, visible benchmark: the oracle clears one adjacent and one stacked round."""
     from dataclasses import replace
 
-    from ssargsim.bench.harness import HarnessConfig, run_benchmark
+    from ssargsim.bench.config import HarnessConfig
+    from ssargsim.bench.harness import run_benchmark
     from ssargsim.sim.scenario import load_scenario
     from ssargsim.sim.scenes import build_cell, generate_scene
     from ssargsim.sim.snapshot import write_scene_snapshot

@@ -17,16 +17,16 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from ssargsim.bench import metrics
+from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.provenance import provenance
 from ssargsim.bench.video import RoundRecorder
-from ssargsim.control.config import ExecutorConfig
 from ssargsim.control.executor import Executor
 from ssargsim.errors import SsargsimError
 from ssargsim.planning.grasp import Grasp
@@ -34,24 +34,9 @@ from ssargsim.planning.observation import GroundTruth, Observation
 from ssargsim.planning.registry import make_planner
 from ssargsim.sim.camera import CameraRig, Capture
 from ssargsim.sim.cell import Cell
-from ssargsim.sim.config import CellConfig, GenerationConfig
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import Scenario
 from ssargsim.sim.scenes import build_cell, generate_scene
-
-
-@dataclass(frozen=True)
-class HarnessConfig:
-    """How rounds are run and recorded."""
-
-    cell: CellConfig = field(default_factory=CellConfig)
-    generation: GenerationConfig = field(default_factory=GenerationConfig)
-    executor: ExecutorConfig = field(default_factory=ExecutorConfig)
-    max_candidates: int = 5
-    """Grasps of a plan tried, best first, until one is reachable."""
-    video: bool = False
-    video_size: tuple[int, int] = (640, 480)
-    video_fps: int = 15
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 from ssargsim.sim.cell import OVERVIEW_CAMERA, Cell
 
 if TYPE_CHECKING:
-    from ssargsim.bench.harness import HarnessConfig
+    from ssargsim.bench.config import HarnessConfig
 
 
 class OverviewRenderer:

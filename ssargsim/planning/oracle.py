@@ -6,12 +6,12 @@ bound of the benchmark and the executor's acceptance test.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
-from ssargsim.control.config import ExecutorConfig
 from ssargsim.control.executor import calibrate_gripper
+from ssargsim.planning.config import OracleConfig
 from ssargsim.geometry import axis_angle_to_matrix, rotation_between
 from ssargsim.planning.grasp import Grasp
 from ssargsim.planning.observation import Observation
@@ -21,47 +21,6 @@ from ssargsim.sim.cell import GRIPPER_MAX_WIDTH
 from ssargsim.sim.config import CellConfig
 
 _DOWN = np.array([0.0, 0.0, -1.0])
-
-
-@dataclass(frozen=True)
-class OracleConfig:
-    """Geometry of the antipodal search (metres, radians)."""
-
-    stride: int = 2
-    """Pixel stride when back-projecting the depth image."""
-    min_points: int = 30
-    normal_radius: float = 0.02
-    max_tilt: float = np.deg2rad(30.0)
-    """Largest angle between the approach and straight down."""
-    low_object_height: float = 0.035
-    """Objects whose top is below this (m) are approached straight down."""
-    n_angles: int = 18
-    """Closing directions tried in [0, pi)."""
-    pad_half_width: float = 0.011
-    pad_height: float = 0.035
-    """Length of a finger pad along the approach (m)."""
-    """Half width of a finger pad across the closing direction."""
-    finger_thickness: float = 0.012
-    width_clearance: float = 0.004
-    """Added to the measured object width to give the grasp width."""
-    opening_margin: float = ExecutorConfig().width_margin
-    """What the executor adds to the grasp width when it opens (the fingers' free space)."""
-    max_width: float = GRIPPER_MAX_WIDTH - 0.006
-    """Widest object the oracle grasps (the opening is then clipped to the stroke)."""
-    grasp_depths: tuple[float, ...] = (0.025, 0.045, 0.07)
-    """How far below the top surface the TCP may go (along the approach)."""
-    table_clearance: float = 0.0015
-    """Fingertips stay this far above the table."""
-    max_candidates: int = 8
-    centre_offsets: tuple[float, ...] = (0.0, -0.2, 0.2, -0.35, 0.35)
-    """Grasp centres along the object's long axis, as fractions of its length."""
-    comfortable_width: float = 0.07
-    near_stroke_penalty: float = 0.5
-    """Quality lost, linearly from `comfortable_width` to the full stroke (a fraction)."""
-    offset_weight: float = 0.3
-    """Quality lost by a grasp at the object's rim rather than over its centre."""
-    give_up_after: int = 2
-    """Failed attempts on an object before it is tried only when nothing else is left."""
 
 
 def _frame(approach: np.ndarray, angle: float) -> np.ndarray:
