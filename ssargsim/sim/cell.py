@@ -217,7 +217,6 @@ class Cell:
         self.robot_body_ids = np.array(
             [b for b in range(m.nbody) if has_ancestor(m, b, arm_root) or has_ancestor(m, b, gripper_root)]
         )
-        self.gripper_body_ids = np.array([b for b in range(m.nbody) if has_ancestor(m, b, gripper_root)])
         self.reset_home()
 
     def reset_home(self) -> None:
@@ -229,13 +228,6 @@ class Cell:
         """(N, 7) object poses [x, y, z, qw, qx, qy, qz] in the base frame."""
         adr = self.object_qpos_adr[:, None] + np.arange(7)[None, :]
         return self.data.qpos[adr].copy() if len(self.objects) else np.zeros((0, 7))
-
-    def set_object_poses(self, poses: np.ndarray) -> None:
-        """Sets object poses (N, 7) and zeroes their velocities."""
-        for k, adr in enumerate(self.object_qpos_adr):
-            self.data.qpos[adr : adr + 7] = poses[k]
-            self.data.qvel[self.object_dof_adr[k] : self.object_dof_adr[k] + 6] = 0.0
-        mujoco.mj_forward(self.model, self.data)
 
     def in_workspace(self, position: np.ndarray, margin: float = 0.05) -> bool:
         """True if a base-frame point lies over the table region of the workspace (+ margin, m)."""
