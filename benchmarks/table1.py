@@ -29,7 +29,7 @@ from grasp_latency import latency_ms  # noqa: E402
 from ssargsim.errors import SsargsimError  # noqa: E402
 from ssargsim.paths import SHARED_DIR  # noqa: E402
 from ssargsim.perception.grasping.inference import fold_batch_norm  # noqa: E402
-from ssargsim.training.argnet import MODELS  # noqa: E402
+from ssargsim.training.config import MODELS  # noqa: E402
 from ssargsim.training.evaluation import Checkpoint, EvalConfig, evaluate_folder, load_checkpoint  # noqa: E402
 
 PAPER = {  # Table I: parameters (MB), speed (ms, the paper's hardware), accuracy on Jacquard (%)

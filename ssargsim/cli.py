@@ -147,10 +147,12 @@ def cmd_data_grasps(args: argparse.Namespace) -> int:
 
 def cmd_train_argnet(args: argparse.Namespace) -> int:
     """Trains (or resumes) a grasp network on Jacquard-format data (ssargsim.training.argnet)."""
-    from ssargsim.training.argnet import TrainConfig, train
+    from ssargsim.training.argnet import train
+    from ssargsim.training.config import TrainConfig
 
     config = TrainConfig(model=args.model, steps=args.steps, max_minutes=args.minutes, seed=args.seed,
-                         depth=args.depth, batch_size=args.batch_size)
+                         depth=args.depth, batch_size=args.batch_size, positive_weight=args.positive_weight,
+                         validate_every=args.validate_every, threads=args.threads)
     entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet)
     print(f"{args.out}: step {entry['step']}, validation accuracy {entry.get('val_accuracy', 'n/a')}; "
           f"checkpoint {args.out}/last.pt, log {args.out}/log.jsonl")
@@ -233,6 +235,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from ssargsim.training.config import TrainConfig  # torch-free: the defaults of `train argnet`
+
     parser = _Parser(prog="ssargsim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     friction_help = "multiply the objects' sliding friction by this (> 0; default: the scenario's)"
@@ -281,13 +285,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("train", help="train the networks (seeded, checkpointed, resumable)")
     train_sub = p.add_subparsers(dest="train_command", required=True)
+    train_defaults = TrainConfig()
     q = train_sub.add_parser("argnet", help="ARG-Net, its Baseline or GR-ConvNet on Jacquard-format data")
     q.add_argument("--model", choices=("argnet", "baseline", "grconvnet"), default="argnet")
     q.add_argument("--data", required=True, help="a folder with train/ and val/ (ssargsim data grasps)")
-    q.add_argument("--steps", type=_int_at_least(1), default=4000)
+    q.add_argument("--steps", type=_int_at_least(1), default=train_defaults.steps,
+                   help="the schedule's length (the cosine learning rate reaches 0 there)")
     q.add_argument("--minutes", type=_positive_float, default=85.0, help="wall-time limit of this piece")
     q.add_argument("--batch-size", type=_int_at_least(1), default=8)
     q.add_argument("--depth", choices=("stereo", "perfect"), default="stereo")
+    q.add_argument("--positive-weight", type=_positive_float, default=train_defaults.positive_weight,
+                   help="weight of grasp pixels in the loss's means (1 = plain mean)")
+    q.add_argument("--validate-every", type=_int_at_least(1), default=train_defaults.validate_every, help="steps")
+    q.add_argument("--threads", type=_int_at_least(1), default=2)
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)

@@ -22,7 +22,8 @@ from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
 from ssargsim.training import evaluation
-from ssargsim.training.argnet import TrainConfig, resized_grasps, train
+from ssargsim.training.argnet import resized_grasps, train
+from ssargsim.training.config import TrainConfig
 from ssargsim.training.evaluation import Checkpoint, EvalConfig, evaluate_folder, load_checkpoint, original_grasps
 from cli_checks import cli_fails
 

@@ -232,6 +232,18 @@ def test_pixel_weight_restricts_the_loss_to_the_mask():
         grasp_loss(target, _maps(np.zeros((8, 9))))
 
 
+def test_positive_pixels_weigh_positive_weight_in_every_mean():
+    quality = np.zeros((4, 4))
+    quality[0, 0] = 1.0  # one grasp pixel among 16
+    target = _maps(quality, width=0.0)
+    prediction = GraspMaps(torch.zeros_like(target.quality), target.cos, target.sin, target.width + 0.5)
+    loss = grasp_loss(prediction, target, LossConfig(positive_weight=5.0))
+    # quality: only the grasp pixel is wrong (by 1): 5 x 0.5 / (5 + 15); width: all wrong by 0.5
+    assert float(loss.quality) == pytest.approx(2.5 / 20.0)
+    assert float(loss.width) == pytest.approx(0.125)
+    assert float(grasp_loss(prediction, target).quality) == pytest.approx(0.5 / 16.0)
+
+
 @pytest.mark.parametrize("name", MODELS)
 def test_a_few_adam_steps_reduce_the_loss(name):
     model = build_network(MODELS[name](1))
@@ -257,6 +269,7 @@ def test_a_few_adam_steps_reduce_the_loss(name):
     (lambda: ArgNetConfig(attention=1), "attention"),
     (lambda: GRConvNetConfig(residual_blocks=0), "residual_blocks"),
     (lambda: LossConfig(beta=0.0), "beta"),
+    (lambda: LossConfig(positive_weight=0.0), "positive_weight"),
     (lambda: DecodeConfig(quality_sigma=-1.0), "quality_sigma"),
     (lambda: DecodeConfig(max_grasps=0), "max_grasps"),
 ])

@@ -11,7 +11,8 @@ from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
-from ssargsim.training.argnet import TrainConfig, _symmetry, network_input, resized_grasps, train
+from ssargsim.training.argnet import _symmetry, network_input, resized_grasps, train
+from ssargsim.training.config import TrainConfig
 
 
 def _bar_sample(name: str, angle: float) -> GraspSample:
@@ -75,6 +76,18 @@ def test_training_configs_are_checked():
         TrainConfig(model="resnet")
     with pytest.raises(ConfigError):
         TrainConfig(size=100)
+    with pytest.raises(ConfigError, match="lr_schedule"):
+        TrainConfig(lr_schedule="step")
+    with pytest.raises(ConfigError, match="positive_weight"):
+        TrainConfig(positive_weight=0.0)
+
+
+def test_the_cosine_rate_falls_from_the_rate_to_zero_over_the_steps():
+    config = TrainConfig(learning_rate=1e-3, steps=100)
+    assert config.rate(0) == pytest.approx(1e-3)
+    assert config.rate(50) == pytest.approx(0.5e-3)
+    assert config.rate(100) == pytest.approx(0.0, abs=1e-12)
+    assert TrainConfig(lr_schedule="constant", steps=100).rate(99) == TrainConfig().learning_rate
 
 
 def test_resuming_from_a_checkpoint_gives_the_uninterrupted_weights(data, tmp_path, monkeypatch):

@@ -67,3 +67,35 @@ class OracleConfig:
             raise ConfigError(f"OracleConfig.grasp_depths = {self.grasp_depths}; give depths > 0 m")
         if self.max_width > GRIPPER_MAX_WIDTH:
             raise ConfigError(f"OracleConfig.max_width = {self.max_width}; the 2F-85 opens {GRIPPER_MAX_WIDTH} m at most")
+
+
+@dataclass(frozen=True)
+class PoseConfig:
+    """The conversion of an image grasp to a 7-DoF grasp (`ssargsim.planning.pose`; metres, radians)."""
+
+    align_normal: bool = True
+    """Approach along the surface normal (Eq. 13–14); False gives top-down (4-DoF) grasps."""
+    normal_radius: float = 0.015
+    """Points within this distance of the grasp point fit the normal."""
+    normal_window: int = 24
+    """Half size (px) of the frame patch around the centre whose points may fit the normal."""
+    depth_window: int = 2
+    """Half size (px) of the window whose median valid depth is the centre's depth."""
+    max_tilt: float = np.deg2rad(30.0)
+    """Largest angle between the approach and straight down."""
+    grasp_depth: float = 0.025
+    """How far the TCP goes beyond the grasp point along the approach (m)."""
+    table_clearance: float = 0.002
+    """Fingertips stay this far above the table (z = 0)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.align_normal, bool):
+            raise ConfigError(f"PoseConfig.align_normal = {self.align_normal!r}; it must be True or False")
+        for name in ("normal_window", "depth_window"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ConfigError(f"PoseConfig.{name} = {value!r}; it must be an integer >= 0 px")
+        if not self.normal_radius > 0.0 or self.grasp_depth < 0.0 or self.table_clearance < 0.0:
+            raise ConfigError(f"PoseConfig: normal_radius > 0 and grasp_depth, table_clearance >= 0 m; got {self}")
+        if not 0.0 <= self.max_tilt <= np.pi / 2:
+            raise ConfigError(f"PoseConfig.max_tilt = {self.max_tilt}; it must be in [0, pi/2] rad")

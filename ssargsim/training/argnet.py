@@ -17,7 +17,7 @@ import json
 import os
 import random
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import cv2
@@ -29,7 +29,8 @@ from tqdm import tqdm
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
 from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, MissingDataError
-from ssargsim.perception.grasping.config import ArgNetConfig, DecodeConfig, GRConvNetConfig, LossConfig
+from ssargsim.training.config import TrainConfig
+from ssargsim.perception.grasping.config import DecodeConfig, LossConfig
 from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.losses import grasp_loss
 from ssargsim.perception.grasping.maps import GraspMaps
@@ -37,49 +38,6 @@ from ssargsim.perception.grasping.metrics import correct_predictions, jacquard_a
 from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
-
-MODELS = ("argnet", "baseline", "grconvnet")
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """One training run (steps of `batch_size` images; seconds of wall time as a second limit)."""
-
-    model: str = "argnet"
-    channels: int = 32
-    size: int = 240
-    depth: str = "stereo"
-    """Which depth of the samples to learn from: `stereo` (D435i noise) or `perfect`."""
-    batch_size: int = 8
-    learning_rate: float = 1e-3
-    steps: int = 4000
-    max_minutes: float = 85.0
-    checkpoint_every: int = 100
-    validate_every: int = 500
-    augment: bool = True
-    """Random flips and transposes (the 8 symmetries of the square) of image and rectangles."""
-    seed: int = 0
-    threads: int = 2
-
-    def __post_init__(self) -> None:
-        if self.model not in MODELS:
-            raise ConfigError(f"model {self.model!r}: use one of {MODELS}")
-        if self.depth not in ("stereo", "perfect"):
-            raise ConfigError(f"depth {self.depth!r}: use 'stereo' or 'perfect'")
-        for name in ("channels", "size", "batch_size", "steps", "checkpoint_every", "validate_every", "threads"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"TrainConfig.{name} = {value!r}; it must be an integer >= 1")
-        if self.size % 8:
-            raise ConfigError(f"TrainConfig.size = {self.size}; it must be a multiple of 8")
-        if not (self.learning_rate > 0 and self.max_minutes > 0) or self.seed < 0:
-            raise ConfigError(f"learning_rate and max_minutes must be > 0 and seed >= 0; got {self}")
-
-    def network(self) -> ArgNetConfig | GRConvNetConfig:
-        if self.model == "grconvnet":
-            return GRConvNetConfig(channels=self.channels)
-        return ArgNetConfig(channels=self.channels, attention=self.model == "argnet")
-
 
 def network_input(depth: np.ndarray, size: int) -> tuple[np.ndarray, float]:
     """(size, size) float32 input from a depth map (m, 0 = invalid), and the resize factor."""
@@ -192,6 +150,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     random.seed(config.seed)
     model = build_network(config.network()).to(memory_format=torch.channels_last)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    loss_config = LossConfig(positive_weight=config.positive_weight)
     step, checkpoint = 0, out / "last.pt"
     if checkpoint.exists():
         state = torch.load(checkpoint, weights_only=False)
@@ -216,7 +175,9 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
         images, targets = zip(*(train_set[int(i)] for i in batch))
         x = torch.stack(images).contiguous(memory_format=torch.channels_last)
         y = GraspMaps(*torch.stack(targets).split(1, dim=1))
-        loss = grasp_loss(model(x), y, LossConfig())
+        loss = grasp_loss(model(x), y, loss_config)
+        for group in optimiser.param_groups:
+            group["lr"] = config.rate(step)
         optimiser.zero_grad()
         loss.total.backward()
         optimiser.step()

@@ -35,7 +35,8 @@ from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.metrics import JacquardCriterion, correct_predictions
 from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.structures import GraspRectangles, iou, pairwise_iou
-from ssargsim.training.argnet import TrainConfig, network_input, predict, resized_grasps
+from ssargsim.training.argnet import network_input, predict, resized_grasps
+from ssargsim.training.config import TrainConfig
 
 DEFAULT_WEIGHTS = ASSETS_DIR / "weights" / "argnet.pt"
 """Where the shipped ARG-Net will be (`--weights default`)."""

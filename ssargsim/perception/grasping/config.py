@@ -83,12 +83,18 @@ class LossConfig:
     width_weight: float = 1.0
     beta: float = 1.0
     """Threshold between the quadratic and the linear branch (Eq. 8: 1)."""
+    positive_weight: float = 1.0
+    """Weight of the pixels inside a labelled grasp (target quality > 0) against 1 for the rest,
+    in every head's mean. 1 is GR-ConvNet's plain mean; a larger value keeps the few grasp pixels
+    of a small target (under 1 % of a 240 x 240 workspace view) from being drowned by the zeros."""
 
     def __post_init__(self) -> None:
         for name in ("quality_weight", "cos_weight", "sin_weight", "width_weight"):
             value = getattr(self, name)
             _require(self, name, _is_number(value) and value >= 0.0, "a non-negative number")
         _require(self, "beta", _is_number(self.beta) and self.beta > 0.0, "a positive number")
+        _require(self, "positive_weight", _is_number(self.positive_weight) and self.positive_weight > 0.0,
+                 "a positive number")
 
 
 @dataclass(frozen=True)

@@ -27,10 +27,11 @@ def grasp_loss(prediction: GraspMaps, target: GraspMaps, config: LossConfig = Lo
     """Eq. 8 for each head, then total = sum of config's head weights x head terms.
 
     Each head's term is the smooth-L1 (threshold `config.beta`) of prediction minus target, a
-    mean over every pixel and image when `pixel_weight` is None (as GR-ConvNet trains: the
-    targets are 0 off the labelled grasps). `pixel_weight` (B, 1, H, W), >= 0, weights the pixels
-    instead: each term becomes sum(weight x smooth-L1) / sum(weight), so a 0/1 mask restricts all
-    four heads to the masked pixels (an all-zero weight gives 0). Maps are (B, 1, H, W).
+    mean over every pixel and image (as GR-ConvNet trains: the targets are 0 off the labelled
+    grasps) in which the pixels of positive target quality weigh `config.positive_weight`.
+    `pixel_weight` (B, 1, H, W), >= 0, weights the pixels instead: each term becomes
+    sum(weight x smooth-L1) / sum(weight), so a 0/1 mask restricts all four heads to the masked
+    pixels (an all-zero weight gives 0). Maps are (B, 1, H, W).
     """
     shape = target.quality.shape
     for name, predicted, wanted in zip(GraspMaps._fields, prediction, target):
@@ -39,6 +40,9 @@ def grasp_loss(prediction: GraspMaps, target: GraspMaps, config: LossConfig = Lo
                              f"{tuple(wanted.shape)} (target); expected both {tuple(shape)}")
     if pixel_weight is not None and pixel_weight.shape != shape:
         raise InputError(f"grasp_loss: pixel_weight is {tuple(pixel_weight.shape)}; expected {tuple(shape)}")
+
+    if pixel_weight is None and config.positive_weight != 1.0:
+        pixel_weight = 1.0 + (config.positive_weight - 1.0) * (target.quality > 0).to(target.quality.dtype)
 
     def term(predicted: torch.Tensor, wanted: torch.Tensor) -> torch.Tensor:  # Eq. 8
         if pixel_weight is None:

@@ -1,0 +1,114 @@
+"""From an image grasp to the paper's 7-DoF grasp in the robot base frame (Sec. IV, Eq. 9–16).
+
+An image grasp is a rectangle's centre (u, v) in frame pixels, its closing angle θ in the image
+(radians, from +u towards +v) and its opening in frame pixels. The conversion:
+  * the centre, back-projected through K at its (robust) depth (Eq. 9), taken to the base frame
+    with T_base_camera (Eq. 16);
+  * the surface normal there: the eigenvector of the smallest eigenvalue of the local point
+    cloud's covariance, signed towards the camera (Eq. 13–14; `ssargsim.planning.pointcloud`),
+    tilted at most `max_tilt` from straight down;
+  * the rotation taking the gripper's approach axis z to minus the normal (Eq. 10–12), composed
+    with the spin about it that lays the gripper's closing axis x on the image angle θ;
+  * axis-angle through Rodrigues (Eq. 15, `Grasp.from_pose`), the width in metres from the
+    opening's two ends back-projected at the centre's depth.
+The TCP goes `grasp_depth` into the object along the approach, and no deeper than keeps the
+fingertips `table_clearance` above the table (z = 0 in the base frame).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ssargsim.errors import GeometryError, InputError
+from ssargsim.geometry import axis_angle_to_matrix, backproject, rotation_between, transform_points
+from ssargsim.grasp import Grasp
+from ssargsim.planning.config import PoseConfig
+from ssargsim.planning.pointcloud import depth_to_points, surface_normal
+from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
+
+_DOWN = np.array([0.0, 0.0, -1.0])
+
+
+def centre_depth(depth: np.ndarray, uv: np.ndarray, window: int) -> float:
+    """The median valid depth (m) in the (2 window + 1)^2 pixels around uv; GeometryError if none."""
+    h, w = depth.shape
+    u, v = int(round(float(uv[0]))), int(round(float(uv[1])))
+    if not (0 <= u < w and 0 <= v < h):
+        raise InputError(f"grasp centre ({uv[0]:.1f}, {uv[1]:.1f}) px lies outside the {w} x {h} depth image")
+    patch = depth[max(0, v - window) : v + window + 1, max(0, u - window) : u + window + 1]
+    valid = patch[patch > 0]
+    if not len(valid):
+        raise GeometryError(f"no valid depth within {window} px of the grasp centre ({u}, {v})")
+    return float(np.median(valid))
+
+
+def approach_direction(points: np.ndarray, centre: np.ndarray, camera: np.ndarray, config: PoseConfig) -> np.ndarray:
+    """Unit approach (into the surface, base frame): minus the normal of Eq. 13–14, clamped to
+    `max_tilt` from straight down; straight down when `align_normal` is off or no normal fits."""
+    if not config.align_normal:
+        return _DOWN.copy()
+    try:
+        approach = -surface_normal(points, centre, camera, config.normal_radius)
+    except GeometryError:
+        return _DOWN.copy()
+    tilt = float(np.arccos(np.clip(approach @ _DOWN, -1.0, 1.0)))
+    if tilt > config.max_tilt:
+        axis = np.cross(_DOWN, approach)
+        approach = axis_angle_to_matrix(axis / np.linalg.norm(axis) * config.max_tilt) @ _DOWN
+    return approach
+
+
+def gripper_rotation(approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
+    """Gripper frame (columns x, y, z) with z = approach and x the closing direction projected on
+    the plane normal to it: Eq. 10–12's alignment of z with the approach, then the spin about z."""
+    align = rotation_between(np.array([0.0, 0.0, 1.0]), approach)  # Eq. 10–12 (Rodrigues)
+    x_aligned = align[:, 0]
+    projected = closing - (closing @ approach) * approach
+    if np.linalg.norm(projected) < 1e-9:
+        raise GeometryError("the closing direction is parallel to the approach; no in-plane angle")
+    projected /= np.linalg.norm(projected)
+    spin = np.arctan2(np.cross(x_aligned, projected) @ approach, x_aligned @ projected)
+    c, s = np.cos(spin), np.sin(spin)
+    return align @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def grasp_pose(
+    centre_uv: np.ndarray, angle: float, opening_px: float, depth: np.ndarray, K: np.ndarray,
+    T_base_camera: np.ndarray, config: PoseConfig = PoseConfig(), tip_depth: float = 0.0,
+    quality: float = 1.0, target: int | None = None,
+) -> Grasp:
+    """The 7-DoF grasp (base frame, metres, radians) of an image grasp on a depth image (m).
+
+    `tip_depth` is how far the fingertips reach beyond the TCP along the approach (m; see
+    `GripperCalibration.tip_depth_for_width`), used to keep them off the table.
+    """
+    centre_uv = np.asarray(centre_uv, dtype=float).reshape(2)
+    z = centre_depth(depth, centre_uv, config.depth_window)
+    ends_uv = centre_uv + 0.5 * opening_px * np.array([[np.cos(angle), np.sin(angle)], [-np.cos(angle), -np.sin(angle)]])
+    camera_points = backproject(np.vstack([centre_uv, ends_uv]), np.full(3, z), K)  # Eq. 9
+    centre, end_a, end_b = transform_points(T_base_camera, camera_points)  # Eq. 16: camera -> base
+    camera = T_base_camera[:3, 3]
+    window = config.normal_window
+    u, v = int(round(centre_uv[0])), int(round(centre_uv[1]))
+    top, left = max(0, v - window), max(0, u - window)
+    patch = depth[top : v + window + 1, left : u + window + 1]
+    points = depth_to_points(patch, _shifted(K, left, top), T_base_camera).reshape(-1, 3)
+    points = points[np.isfinite(points).all(axis=1)]
+    approach = approach_direction(points, centre, camera, config)
+    rotation = gripper_rotation(approach, end_a - end_b)
+    width = float(np.clip(np.linalg.norm(end_a - end_b), 0.0, GRIPPER_MAX_WIDTH))
+    tcp = centre + approach * config.grasp_depth
+    lowest = tcp[2] + approach[2] * tip_depth - abs(rotation[2, 0]) * width / 2.0
+    if lowest < config.table_clearance:  # back off along the approach until the tips clear the table
+        tcp = tcp - approach * (config.table_clearance - lowest) / max(1e-3, -approach[2])
+    return Grasp.from_pose(tcp, rotation, width, quality=float(quality), target=target,  # Eq. 15
+                           info={"surface_point": [float(c) for c in centre], "centre_uv": [float(c) for c in centre_uv],
+                                 "angle_image": float(angle)})
+
+
+def _shifted(K: np.ndarray, left: int, top: int) -> np.ndarray:
+    """Intrinsics of the image cropped at (left, top)."""
+    shifted = np.array(K, dtype=float)
+    shifted[0, 2] -= left
+    shifted[1, 2] -= top
+    return shifted

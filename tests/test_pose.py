@@ -1,0 +1,83 @@
+"""The 7-DoF conversion (Eq. 9–16) against hand-computed poses on constructed depth images."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ssargsim.errors import ConfigError, GeometryError, InputError
+from ssargsim.planning.config import PoseConfig
+from ssargsim.planning.pose import grasp_pose
+
+FX = 500.0
+K = np.array([[FX, 0.0, 100.0], [0.0, FX, 80.0], [0.0, 0.0, 1.0]])
+# Camera 0.5 m above the base origin looking straight down: x_cam = x, y_cam = -y, z_cam = -z.
+T_BASE_CAMERA = np.eye(4)
+T_BASE_CAMERA[:3, :3] = np.diag([1.0, -1.0, -1.0])
+T_BASE_CAMERA[:3, 3] = [0.0, 0.0, 0.5]
+
+
+def _plane(height: float, slope_deg: float = 0.0) -> np.ndarray:
+    """Depth (m) of the surface z = height + tan(slope) * x seen by the camera (200 x 160 px)."""
+    v, u = np.mgrid[0:160, 0:200].astype(float)
+    rx, t = (u - K[0, 2]) / FX, math.tan(math.radians(slope_deg))
+    # A ray (rx, ry, 1) * d meets z_base = 0.5 - d = height + t * rx * d.
+    return (0.5 - height) / (1.0 + t * rx)
+
+
+def test_a_flat_top_gives_a_top_down_grasp_at_the_hand_computed_point():
+    grasp = grasp_pose([100.0, 80.0], 0.0, 80.0, _plane(0.05), K, T_BASE_CAMERA, tip_depth=0.02)
+    # Surface point (0, 0, 0.05); TCP 25 mm below along straight down; width 80 px at 0.45 m.
+    np.testing.assert_allclose(grasp.position, [0.0, 0.0, 0.025], atol=1e-9)
+    np.testing.assert_allclose(grasp.approach, [0.0, 0.0, -1.0], atol=1e-9)
+    np.testing.assert_allclose(abs(grasp.rotation[:, 0] @ [1.0, 0.0, 0.0]), 1.0, atol=1e-9)
+    assert grasp.width == pytest.approx(80.0 * 0.45 / FX)
+
+
+def test_the_image_angle_sets_the_closing_axis():
+    grasp = grasp_pose([100.0, 80.0], math.pi / 2, 40.0, _plane(0.05), K, T_BASE_CAMERA)
+    # Image +v is camera +y, which is base -y.
+    np.testing.assert_allclose(np.abs(grasp.rotation[:, 0]), [0.0, 1.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(np.linalg.det(grasp.rotation), 1.0, atol=1e-9)
+
+
+def test_a_low_object_keeps_the_fingertips_off_the_table():
+    grasp = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, tip_depth=0.02)
+    # 10 mm - 25 mm would put the tips at -35 mm: the TCP rises to 2 mm + 20 mm.
+    assert grasp.position[2] == pytest.approx(0.022)
+
+
+def test_a_tilted_surface_tilts_the_approach_along_its_normal():
+    grasp = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.05, 20.0), K, T_BASE_CAMERA)
+    normal = np.array([-math.sin(math.radians(20.0)), 0.0, math.cos(math.radians(20.0))])
+    np.testing.assert_allclose(grasp.approach, -normal, atol=1e-6)
+    assert abs(grasp.rotation[:, 0] @ grasp.approach) < 1e-9  # the closing axis stays normal to it
+
+
+def test_steep_surfaces_are_clamped_to_max_tilt_and_4_dof_ignores_them():
+    steep = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.05, 50.0), K, T_BASE_CAMERA)
+    assert math.degrees(math.acos(-steep.approach[2])) == pytest.approx(30.0)
+    flat = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.05, 50.0), K, T_BASE_CAMERA, PoseConfig(align_normal=False))
+    np.testing.assert_allclose(flat.approach, [0.0, 0.0, -1.0], atol=1e-12)
+
+
+def test_the_rotation_vector_is_the_rotation_through_rodrigues():
+    grasp = grasp_pose([120.0, 70.0], 0.7, 40.0, _plane(0.05, 15.0), K, T_BASE_CAMERA)
+    rotvec = np.asarray(grasp.rotvec)
+    angle = np.linalg.norm(rotvec)
+    k = rotvec / angle
+    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    rodrigues = np.eye(3) + math.sin(angle) * cross + (1 - math.cos(angle)) * cross @ cross  # Eq. 15
+    np.testing.assert_allclose(rodrigues, grasp.rotation, atol=1e-9)
+
+
+def test_bad_centres_and_configs_are_refused():
+    depth = _plane(0.05)
+    with pytest.raises(InputError, match="outside"):
+        grasp_pose([500.0, 80.0], 0.0, 40.0, depth, K, T_BASE_CAMERA)
+    hole = depth.copy()
+    hole[70:91, 90:111] = 0.0
+    with pytest.raises(GeometryError, match="no valid depth"):
+        grasp_pose([100.0, 80.0], 0.0, 40.0, hole, K, T_BASE_CAMERA)
+    with pytest.raises(ConfigError, match="max_tilt"):
+        PoseConfig(max_tilt=2.0)
