@@ -24,11 +24,12 @@ from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.perception.structures import GraspRectangles
 from ssargsim.planning.ssargnet.view import SquareView, workspace_view
 from ssargsim.seeding import Stream
-from ssargsim.sim.camera import CameraRig
+from ssargsim.sim.camera import CameraRig, Capture
+from ssargsim.sim.cell import Cell
 from ssargsim.sim.config import CellConfig
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import Scenario
-from ssargsim.sim.scenes import build_cell, generate_scene
+from ssargsim.sim.scenes import Scene, build_cell, generate_scene
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,8 @@ class ViewSample:
 
     name: str
     """The target object's name (train/validation splits are made by object)."""
+    object_id: int
+    """Its id in the scene's cell (1..N)."""
     scene: int
     arrangement: str
     perfect_depth: np.ndarray
@@ -76,12 +79,21 @@ class ViewSample:
         return GraspSample(self.name, self.rgb, self.perfect_depth, self.mask, self.grasps)
 
 
-def scene_samples(
+@dataclass(frozen=True, eq=False)
+class GraspScene:
+    """A seeded grasp-data scene: the settled cell, its capture and the network's view of it."""
+
+    generated: Scene
+    cell: Cell
+    capture: Capture
+    view: SquareView
+
+
+def grasp_scene(
     library: ObjectLibrary, names: Sequence[str], scene: int, seed: int,
     config: GraspSceneConfig = GraspSceneConfig(), cell_config: CellConfig = CellConfig(),
-) -> Iterator[ViewSample]:
-    """The samples of scene `scene` drawn from the objects `names` (the training pool, or a test
-    split). A scene the pile generator cannot build is skipped (yields nothing)."""
+) -> GraspScene | None:
+    """Scene `scene` drawn from the objects `names`; None when the pile generator cannot build it."""
     if not names:
         raise InputError("no objects to draw scenes from")
     rng = seeding.rng(Stream.GRASP_DATA, seed, scene)
@@ -95,7 +107,7 @@ def scene_samples(
     try:
         generated = generate_scene(scenario, 0, library, cell_config=cell_config)
     except SceneGenerationError:
-        return
+        return None
     cell = build_cell(generated, library, cell_config)
     rig = CameraRig(cell.model, cell.camera_id, cell_config.camera, cell.geom_object_id)
     try:
@@ -105,6 +117,22 @@ def scene_samples(
     h, w = capture.depth.shape
     view = workspace_view(capture.K, capture.T_base_camera, (w, h), cell_config.workspace_center,
                           cell_config.workspace_half_extents, size=config.view_size)
+    return GraspScene(generated, cell, capture, view)
+
+
+def scene_samples(
+    library: ObjectLibrary, names: Sequence[str], scene: int, seed: int,
+    config: GraspSceneConfig = GraspSceneConfig(), cell_config: CellConfig = CellConfig(),
+    built: GraspScene | None = None,
+) -> Iterator[ViewSample]:
+    """The samples of scene `scene` drawn from the objects `names` (the training pool, or a test
+    split); `built` reuses that scene already built by `grasp_scene`. A scene the pile generator
+    cannot build is skipped (yields nothing)."""
+    built = built or grasp_scene(library, names, scene, seed, config, cell_config)
+    if built is None:
+        return
+    generated, capture, view = built.generated, built.capture, built.view
+    arrangement = generated.arrangement
     ids, counts = np.unique(capture.segmentation[capture.segmentation > 0], return_counts=True)
     order = ids[np.argsort(-counts, kind="stable")][: config.targets_per_scene]
     scene_view = view.crop(capture.depth_true, cv2.INTER_NEAREST_EXACT)
@@ -120,7 +148,7 @@ def scene_samples(
         px_per_m = float(capture.K[0, 0] / np.median(capture.depth_true[mask]) / view.scale)
         grasps = label_grasps(mask_view, scene_view, px_per_m, config.antipodal)
         yield ViewSample(
-            name=generated.objects[int(object_id) - 1].name, scene=scene, arrangement=arrangement,
+            name=generated.objects[int(object_id) - 1].name, object_id=int(object_id), scene=scene, arrangement=arrangement,
             perfect_depth=perfect, stereo_depth=stereo, rgb=rgb, mask=mask_view, grasps=grasps, view=view,
             px_per_m=px_per_m,
         )
