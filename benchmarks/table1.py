@@ -2,7 +2,7 @@
 
 Checkpoints are found in --weights-dir as `argnet.pt`, `baseline.pt`, `grconvnet.pt` or any
 `<folder>/last.pt` (`ssargsim train argnet --out <folder>`); the model is read from each one's
-stored TrainConfig, so every checkpoint found gives a row and a model with none is listed as
+network record, so every checkpoint found gives a row and a model with none is listed as
 "not trained". Latency: batch 1, 1 x 240 x 240, --threads threads, median of --runs timed
 forward passes after --warmup (`grasp_latency.latency_ms`), each model as trained and with its
 batch norms folded. Accuracy (`ssargsim.training.evaluation`) on the simulated test set
@@ -30,7 +30,8 @@ from ssargsim.errors import SsargsimError  # noqa: E402
 from ssargsim.paths import SHARED_DIR  # noqa: E402
 from ssargsim.perception.grasping.inference import fold_batch_norm  # noqa: E402
 from ssargsim.training.config import MODELS  # noqa: E402
-from ssargsim.training.evaluation import Checkpoint, EvalConfig, evaluate_folder, load_checkpoint  # noqa: E402
+from ssargsim.perception.grasping.weights import GraspNetwork, load_grasp_network  # noqa: E402
+from ssargsim.training.evaluation import EvalConfig, evaluate_folder  # noqa: E402
 
 PAPER = {  # Table I: parameters (MB), speed (ms, the paper's hardware), accuracy on Jacquard (%)
     "grconvnet": {"name": "GR-ConvNet", "mb": 7.63, "ms": 19.6, "accuracy": 90.2},
@@ -40,15 +41,15 @@ PAPER = {  # Table I: parameters (MB), speed (ms, the paper's hardware), accurac
 SETS = ("sim_test", "jacquard", "cornell")
 
 
-def find_checkpoints(root: Path) -> list[tuple[str, Checkpoint]]:
+def find_checkpoints(root: Path) -> list[tuple[str, GraspNetwork]]:
     """(row label, checkpoint) for every checkpoint in root, in the order of MODELS then label."""
     paths = {m: root / f"{m}.pt" for m in MODELS if (root / f"{m}.pt").is_file()}
     paths |= {folder.name: folder / "last.pt" for folder in sorted(root.iterdir()) if (folder / "last.pt").is_file()}
-    found = [(label, load_checkpoint(path)) for label, path in paths.items()]
-    return sorted(found, key=lambda item: (MODELS.index(item[1].config.model), item[0]))
+    found = [(label, load_grasp_network(path)) for label, path in paths.items()]
+    return sorted(found, key=lambda item: (MODELS.index(item[1].name), item[0]))
 
 
-def latency(checkpoint: Checkpoint, size: int, runs: int, warmup: int) -> dict[str, float]:
+def latency(checkpoint: GraspNetwork, size: int, runs: int, warmup: int) -> dict[str, float]:
     """Median forward time (ms) of the model as trained and with batch norms folded."""
     models = {("model", "plain"): checkpoint.model, ("model", "folded"): fold_batch_norm(checkpoint.model)}
     image = torch.rand(1, 1, size, size).mul_(2).sub_(1).to(memory_format=torch.channels_last)
@@ -82,8 +83,8 @@ def table1(weights_dir: Path, sets: dict[str, Path | None], out: Path, threads: 
     checkpoints = find_checkpoints(weights_dir)
     rows = []
     for label, checkpoint in checkpoints:
-        row = {"model": checkpoint.config.model, "checkpoint": label, "weights": str(checkpoint.path),
-               "step": checkpoint.step, "parameters": checkpoint.parameters, "size": checkpoint.config.size,
+        row = {"model": checkpoint.name, "checkpoint": label, "weights": str(checkpoint.path),
+               "step": checkpoint.step, "parameters": checkpoint.parameters, "size": checkpoint.size,
                "ms": latency(checkpoint, size, runs, warmup)}
         for name in SETS:
             folder = sets.get(name)

@@ -161,14 +161,15 @@ def cmd_train_argnet(args: argparse.Namespace) -> int:
 
 def cmd_eval_argnet(args: argparse.Namespace) -> int:
     """Top-1 Jacquard accuracy of a checkpoint on a labelled folder (ssargsim.training.evaluation)."""
-    from ssargsim.training.evaluation import EvalConfig, evaluate_folder, find_samples, load_checkpoint, resolve_weights
+    from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
+    from ssargsim.training.evaluation import EvalConfig, evaluate_folder, find_samples
 
     weights = resolve_weights(args.weights)
     find_samples(Path(args.data))  # a bad --data fails here, before the checkpoint is loaded
-    checkpoint = load_checkpoint(weights)
+    checkpoint = load_grasp_network(weights)
     metrics = evaluate_folder(checkpoint, Path(args.data), Path(args.out),
                               EvalConfig(overlays=args.overlays, depth=args.depth, threads=args.threads))
-    print(f"{checkpoint.config.model} step {checkpoint.step} on {args.data} ({metrics['data']['format']}): accuracy "
+    print(f"{checkpoint.name} step {checkpoint.step} on {args.data} ({metrics['data']['format']}): accuracy "
           f"{100 * metrics['accuracy']:.1f} % ({metrics['n_correct']}/{metrics['n_images']}); {args.out}/metrics.json")
     return 0
 

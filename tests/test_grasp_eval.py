@@ -21,10 +21,12 @@ from ssargsim.paths import REPO_ROOT, SHARED_DIR
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
-from ssargsim.training import evaluation
 from ssargsim.training.argnet import resized_grasps, train
 from ssargsim.training.config import TrainConfig
-from ssargsim.training.evaluation import Checkpoint, EvalConfig, evaluate_folder, load_checkpoint, original_grasps
+from ssargsim.perception.grasping import ArgNetConfig
+from ssargsim.perception.grasping import weights
+from ssargsim.perception.grasping.weights import GraspNetwork, export_grasp_network, load_grasp_network
+from ssargsim.training.evaluation import EvalConfig, evaluate_folder, original_grasps
 from cli_checks import cli_fails
 
 JACQUARD = SHARED_DIR / "jacquard_samples"
@@ -112,7 +114,7 @@ def test_the_cli_scores_a_simulated_set(trained, tmp_path, capsys):
 
 
 def test_real_jacquard_and_cornell_folders_are_recognised_and_scored(trained, real, tmp_path):
-    checkpoint = load_checkpoint(trained[1])
+    checkpoint = load_grasp_network(trained[1])
     for folder, fmt in zip(real, ("jacquard", "cornell")):
         evaluate_folder(checkpoint, folder, tmp_path / fmt, EvalConfig(overlays=12, threads=1))
         metrics, per_image, overlays = _read(tmp_path / fmt)
@@ -136,7 +138,7 @@ def test_a_model_that_draws_the_ground_truth_scores_everything(tmp_path):
     write_jacquard_sample(tmp_path / "data" / "0_bar", sample, stereo_depth=sample.depth)
     truth = resized_grasps(sample.grasps, sample.shape, 96)
     model = _Oracle(rectangle_maps(truth, (96, 96)))
-    checkpoint = Checkpoint(tmp_path / "oracle.pt", model, TrainConfig(size=96), 0, 0)
+    checkpoint = GraspNetwork(model, ArgNetConfig(), 96, "stereo", 0, 0)
     metrics = evaluate_folder(checkpoint, tmp_path / "data", tmp_path / "out", EvalConfig(overlays=0, threads=1))
     assert metrics["accuracy"] == 1.0
     [record] = [json.loads(line) for line in (tmp_path / "out" / "per_image.jsonl").read_text().splitlines()]
@@ -152,14 +154,27 @@ def test_rectangles_map_back_to_the_original_image():
     np.testing.assert_allclose(back.openings, grasps.openings)
 
 
-def test_default_weights_say_none_are_shipped(trained, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(evaluation, "DEFAULT_WEIGHTS", tmp_path / "assets" / "argnet.pt")
+def test_missing_shipped_weights_say_what_to_do(trained, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(weights, "weights_dir", lambda: tmp_path / "assets")
     out = tmp_path / "eval"
     line = _fails(["eval", "argnet", "--weights", "default", "--data", str(trained[0]), "--out", str(out)], capsys)
-    assert "no ARG-Net weights are shipped yet" in line and "--weights" in line
+    assert "shipped argnet weights are missing" in line and "--weights" in line
     assert not out.exists()
-    with pytest.raises(MissingDataError, match="shipped"):
-        evaluation.resolve_weights("default")
+    with pytest.raises(MissingDataError, match="shipped grconvnet"):
+        weights.resolve_weights("grconvnet")
+    assert weights.resolve_weights("runs/last.pt") == Path("runs/last.pt")
+
+
+def test_exported_weights_are_half_the_size_and_predict_alike(trained, tmp_path):
+    shipped = export_grasp_network(trained[1], tmp_path / "argnet.pt", {"note": "test"})
+    assert shipped.stat().st_size < 0.6 * trained[1].stat().st_size  # no optimiser, float16
+    full, small = load_grasp_network(trained[1]), load_grasp_network(shipped)
+    assert small.metadata == {"note": "test"} and small.training == full.training and small.step == full.step
+    depth = np.full((96, 96), 0.5, np.float32)
+    depth[30:60, 40:50] = 0.45
+    a, b = full.maps(depth), small.maps(depth)
+    for x, y in zip(a, b):
+        np.testing.assert_allclose(x.numpy(), y.numpy(), atol=2e-2)
 
 
 def test_bad_data_or_weights_fail_in_one_line_and_write_nothing(trained, tmp_path, capsys):
@@ -170,7 +185,7 @@ def test_bad_data_or_weights_fail_in_one_line_and_write_nothing(trained, tmp_pat
     assert "no Jacquard-format" in _fails(["eval", "argnet", "--weights", str(trained[1]), "--data",
                                            str(tmp_path / "empty"), "--out", str(out)], capsys)
     (tmp_path / "junk.pt").write_text("not a checkpoint")
-    assert "not a grasp-network checkpoint" in _fails(["eval", "argnet", "--weights", str(tmp_path / "junk.pt"),
+    assert "not a grasp-network file" in _fails(["eval", "argnet", "--weights", str(tmp_path / "junk.pt"),
                                                        "--data", str(trained[0]), "--out", str(out)], capsys)
     assert not out.exists()
     with pytest.raises(ConfigError):

@@ -11,7 +11,8 @@ from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
-from ssargsim.training.argnet import _symmetry, network_input, resized_grasps, train
+from ssargsim.perception.grasping.inputs import network_input
+from ssargsim.training.argnet import _symmetry, resized_grasps, train
 from ssargsim.training.config import TrainConfig
 
 

@@ -1,10 +1,7 @@
 """Training and evaluation of the grasp networks (ARG-Net, Baseline, GR-ConvNet) on Jacquard-format
 data: `ssargsim train argnet` and the accuracy behind `ssargsim eval argnet`.
 
-Inputs are single-target depth maps resized to `size` x `size` and normalised to [-1, 1] as the
-paper states (Sec. III-C): min-max over the valid pixels, nearest -1, farthest +1; invalid pixels
-+1. (GR-ConvNet's depth-minus-mean in metres leaves an Algorithm 1 map within a few centimetres
-of 0: a 12-minute run learnt nothing from it.)
+Inputs are single-target depth maps made by `ssargsim.perception.grasping.inputs.network_input`.
 Targets are the rectangles drawn as maps (`ssargsim.perception.grasping.targets`); the loss is
 Eq. 8. Training is seeded; a checkpoint (`last.pt`: model, optimiser, step, random states) is
 written atomically every `checkpoint_every` steps, so a kill loses at most that many steps and
@@ -20,7 +17,6 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 from torch import nn
@@ -32,29 +28,14 @@ from ssargsim.errors import ConfigError, MissingDataError
 from ssargsim.training.config import TrainConfig
 from ssargsim.perception.grasping.config import DecodeConfig, LossConfig
 from ssargsim.perception.grasping.decoding import decode_grasps
+from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.losses import grasp_loss
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.metrics import correct_predictions, jacquard_accuracy
 from ssargsim.perception.grasping.networks import build_network, count_parameters
+from ssargsim.perception.grasping.weights import network_record
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
-
-def network_input(depth: np.ndarray, size: int) -> tuple[np.ndarray, float]:
-    """(size, size) float32 input from a depth map (m, 0 = invalid), and the resize factor."""
-    h, w = depth.shape
-    if h != w:
-        side = min(h, w)
-        top, left = (h - side) // 2, (w - side) // 2
-        depth = depth[top : top + side, left : left + side]
-    scale = size / depth.shape[0]
-    resized = cv2.resize(depth, (size, size), interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
-    valid = resized > 0
-    if not valid.any():
-        return np.ones((size, size), np.float32), scale
-    near, far = float(resized[valid].min()), float(resized[valid].max())
-    scaled = 2.0 * (resized - near) / max(far - near, 1e-6) - 1.0  # Sec. III-C: depth normalised to [-1, 1]
-    return np.where(valid, scaled, 1.0).astype(np.float32), scale
-
 
 def resized_grasps(grasps: GraspRectangles, shape: tuple[int, int], size: int) -> GraspRectangles:
     """Rectangles of an (H, W) image in the centred square crop resized to `size`."""
@@ -164,7 +145,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     def state() -> dict:
         return {"model": model.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
                 "torch_rng": torch.get_rng_state(), "data_rng": train_set.rng, "config": asdict(config),
-                "parameters": count_parameters(model)}
+                "parameters": count_parameters(model)} | network_record(config.network(), config.size, config.depth)
 
     start = time.monotonic()
     bar = tqdm(total=config.steps, initial=step, unit="step", disable=not progress, desc=config.model)

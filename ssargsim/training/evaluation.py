@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import math
-import pickle
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -22,24 +21,19 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
-from torch import nn
 
 from ssargsim.datasets.cornell import list_cornell_samples, load_cornell_sample
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
 from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, InputError, MissingDataError
-from ssargsim.paths import ASSETS_DIR
 from ssargsim.perception.grasping.config import DecodeConfig
 from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.metrics import JacquardCriterion, correct_predictions
-from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.structures import GraspRectangles, iou, pairwise_iou
-from ssargsim.training.argnet import network_input, predict, resized_grasps
-from ssargsim.training.config import TrainConfig
-
-DEFAULT_WEIGHTS = ASSETS_DIR / "weights" / "argnet.pt"
-"""Where the shipped ARG-Net will be (`--weights default`)."""
+from ssargsim.perception.grasping.inputs import network_input
+from ssargsim.perception.grasping.weights import GraspNetwork
+from ssargsim.training.argnet import resized_grasps
 
 _PREDICTED = (0, 0, 255)  # BGR red
 _TRUTH = (0, 200, 0)  # BGR green
@@ -64,44 +58,6 @@ class EvalConfig:
             raise ConfigError(f"EvalConfig.threads = {self.threads!r}; it must be an integer >= 1")
         if self.depth not in (None, "stereo", "perfect"):
             raise ConfigError(f"EvalConfig.depth = {self.depth!r}; use 'stereo', 'perfect' or None")
-
-
-@dataclass(frozen=True)
-class Checkpoint:
-    """A trained network (eval mode, channels_last) with the run it came from."""
-
-    path: Path
-    model: nn.Module
-    config: TrainConfig
-    step: int
-    parameters: int
-
-
-def resolve_weights(text: str) -> Path:
-    """The checkpoint path of `--weights`: a path, or `default` for the shipped ARG-Net."""
-    if text != "default":
-        return Path(text)
-    if not DEFAULT_WEIGHTS.is_file():
-        raise MissingDataError(f"no ARG-Net weights are shipped yet ({DEFAULT_WEIGHTS} does not exist); pass "
-                               "--weights <run>/last.pt from `ssargsim train argnet`")
-    return DEFAULT_WEIGHTS
-
-
-def load_checkpoint(path: Path | str) -> Checkpoint:
-    """The network of a `last.pt` written by `ssargsim train argnet`, rebuilt from its TrainConfig."""
-    path = Path(path)
-    if not path.is_file():
-        raise MissingDataError(f"{path}: no such checkpoint; give a last.pt written by `ssargsim train argnet`")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-        config = TrainConfig(**state["config"])
-        model = build_network(config.network())
-        model.load_state_dict(state["model"])
-        step = int(state["step"])
-    except (OSError, EOFError, pickle.UnpicklingError, RuntimeError, KeyError, TypeError, ValueError) as error:
-        why = f"missing key {error}" if isinstance(error, KeyError) else f"{type(error).__name__}: {error}"
-        raise InputError(f"{path} is not a grasp-network checkpoint ({why.splitlines()[0]})") from None
-    return Checkpoint(path, model.eval().to(memory_format=torch.channels_last), config, step, count_parameters(model))
 
 
 def find_samples(data: Path) -> tuple[str, list[Path]]:
@@ -184,14 +140,14 @@ def overlay(image: np.ndarray, maps: GraspMaps, prediction: GraspRectangles, tru
     return np.concatenate(panels, axis=1)
 
 
-def evaluate_folder(checkpoint: Checkpoint, data: Path, out: Path, config: EvalConfig = EvalConfig()) -> dict:
+def evaluate_folder(checkpoint: GraspNetwork, data: Path, out: Path, config: EvalConfig = EvalConfig()) -> dict:
     """Scores every labelled image under `data`; writes metrics.json, per_image.jsonl, overlays/ to
     `out` (created only once every image is scored) and returns the metrics."""
     data, out = Path(data), Path(out)
     fmt, prefixes = find_samples(data)
     torch.set_num_threads(config.threads)
-    size = checkpoint.config.size
-    depth = config.depth or checkpoint.config.depth
+    size = checkpoint.size
+    depth = config.depth or checkpoint.depth
     start = time.monotonic()
     records: list[dict] = []
     pictures: dict[str, np.ndarray] = {}
@@ -201,7 +157,7 @@ def evaluate_folder(checkpoint: Checkpoint, data: Path, out: Path, config: EvalC
             continue  # Jacquard's metric needs at least one labelled grasp
         image, _ = network_input(sample.depth, size)
         truth = resized_grasps(sample.grasps, sample.shape, size)
-        maps = predict(checkpoint.model, torch.from_numpy(image)[None, None])
+        maps = checkpoint.predict(torch.from_numpy(image)[None, None])
         peaks = decode_grasps(maps, config.decode)
         prediction = peaks.rectangles()[:1]
         correct = bool(correct_predictions(prediction, truth, config.criterion)[0]) if len(prediction) else False
@@ -223,12 +179,12 @@ def evaluate_folder(checkpoint: Checkpoint, data: Path, out: Path, config: EvalC
     metrics = {
         "accuracy": hits / len(records), "n_images": len(records), "n_correct": hits,
         "n_unlabelled": len(prefixes) - len(records),
-        "model": checkpoint.config.model, "data": {"path": str(data), "format": fmt},
+        "model": checkpoint.name, "data": {"path": str(data), "format": fmt},
         "weights": str(checkpoint.path), "step": checkpoint.step, "parameters": checkpoint.parameters,
         "size": size, "depth": None if fmt == "cornell" else depth,
         "criterion": asdict(config.criterion) | {"max_angle_difference_deg": math.degrees(
             config.criterion.max_angle_difference)},
-        "decode": asdict(config.decode), "train_config": asdict(checkpoint.config),
+        "decode": asdict(config.decode), "train_config": checkpoint.training,
         "seconds": time.monotonic() - start,
     }
     (out / "overlays").mkdir(parents=True, exist_ok=True)
