@@ -153,7 +153,8 @@ def cmd_train_argnet(args: argparse.Namespace) -> int:
     config = TrainConfig(model=args.model, steps=args.steps, max_minutes=args.minutes, seed=args.seed,
                          depth=args.depth, batch_size=args.batch_size, positive_weight=args.positive_weight,
                          validate_every=args.validate_every, threads=args.threads)
-    entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet)
+    entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet,
+                  command=" ".join(["ssargsim", *sys.argv[1:]]))
     print(f"{args.out}: step {entry['step']}, validation accuracy {entry.get('val_accuracy', 'n/a')}; "
           f"checkpoint {args.out}/last.pt, log {args.out}/log.jsonl")
     return 0

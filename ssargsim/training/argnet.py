@@ -115,8 +115,10 @@ def _save(path: Path, state: dict) -> None:
     os.replace(tmp, path)
 
 
-def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: bool = True) -> dict:
-    """Trains (or resumes) on `data/train`, validating on `data/val`; returns the last log entry."""
+def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: bool = True,
+          command: str | None = None) -> dict:
+    """Trains (or resumes) on `data/train`, validating on `data/val`; returns the last log entry.
+    `command`, the command line of this piece, is appended to `out/commands.txt`."""
     data, out = Path(data), Path(out)
     torch.set_num_threads(config.threads)
     decode = DecodeConfig()
@@ -127,23 +129,28 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     if config_path.exists() and json.loads(config_path.read_text()) != asdict(config):
         raise ConfigError(f"{out} holds a training run with another configuration; resume it with the same one")
     config_path.write_text(json.dumps(asdict(config), indent=1))
+    if command:
+        with (out / "commands.txt").open("a") as commands:
+            commands.write(command + "\n")
     torch.manual_seed(config.seed)
     random.seed(config.seed)
     model = build_network(config.network()).to(memory_format=torch.channels_last)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
     loss_config = LossConfig(positive_weight=config.positive_weight)
-    step, checkpoint = 0, out / "last.pt"
+    step, checkpoint, previous = 0, out / "last.pt", 0.0
     if checkpoint.exists():
         state = torch.load(checkpoint, weights_only=False)
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         step = state["step"]
+        previous = float(state.get("elapsed_s", 0.0))
         torch.set_rng_state(state["torch_rng"])
         train_set.rng = state["data_rng"]
     loader_rng = np.random.default_rng([config.seed, step])
 
     def state() -> dict:
         return {"model": model.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
+                "elapsed_s": previous + time.monotonic() - start,
                 "torch_rng": torch.get_rng_state(), "data_rng": train_set.rng, "config": asdict(config),
                 "parameters": count_parameters(model)} | network_record(config.network(), config.size, config.depth)
 
@@ -167,7 +174,8 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
         bar.set_postfix(loss=f"{loss.total.item():.4f}", val=entry.get("val_accuracy"))
         if step % config.validate_every == 0 or step == config.steps:
             accuracy, _ = evaluate(model, val_set, decode)
-            entry = {"step": step, "loss": loss.total.item(), "val_accuracy": accuracy}
+            entry = {"step": step, "loss": loss.total.item(), "val_accuracy": accuracy,
+                     "elapsed_s": previous + time.monotonic() - start}
             with (out / "log.jsonl").open("a") as log:
                 log.write(json.dumps(entry) + "\n")
         if step % config.checkpoint_every == 0 or step == config.steps:
@@ -176,7 +184,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     bar.close()
     if entry.get("step") != step:  # the piece ended on its time limit: validate where it stopped
         accuracy, _ = evaluate(model, val_set, decode)
-        entry = {"step": step, "loss": None, "val_accuracy": accuracy}
+        entry = {"step": step, "loss": None, "val_accuracy": accuracy, "elapsed_s": previous + time.monotonic() - start}
         with (out / "log.jsonl").open("a") as log:
             log.write(json.dumps(entry) + "\n")
     _save(checkpoint, state())
