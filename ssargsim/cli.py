@@ -160,6 +160,15 @@ def cmd_train_argnet(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train_export(args: argparse.Namespace) -> int:
+    """The shipped form of a training run (float16 weights, its commands, log and data card)."""
+    from ssargsim.training.export import export_run
+
+    out = export_run(Path(args.run), Path(args.out))
+    print(f"{out}: {out.stat().st_size / 1e6:.2f} MB from {args.run}/last.pt")
+    return 0
+
+
 def cmd_eval_argnet(args: argparse.Namespace) -> int:
     """Top-1 Jacquard accuracy of a checkpoint on a labelled folder (ssargsim.training.evaluation)."""
     from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
@@ -304,6 +313,10 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_train_argnet)
+    q = train_sub.add_parser("export", help="a training run as a small weights file (float16, with provenance)")
+    q.add_argument("run", help="the --out folder of `ssargsim train argnet`")
+    q.add_argument("--out", required=True, help="the weights file to write, e.g. assets/weights/argnet.pt")
+    q.set_defaults(func=cmd_train_export)
 
     p = sub.add_parser("eval", help="evaluate the networks")
     eval_sub = p.add_subparsers(dest="eval_command", required=True)

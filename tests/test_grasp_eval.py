@@ -165,6 +165,21 @@ def test_missing_shipped_weights_say_what_to_do(trained, tmp_path, capsys, monke
     assert weights.resolve_weights("runs/last.pt") == Path("runs/last.pt")
 
 
+def test_train_export_ships_the_run_with_its_provenance(trained, tmp_path, capsys):
+    out = tmp_path / "shipped" / "argnet.pt"
+    assert main(["train", "export", str(trained[1].parent), "--out", str(out)]) == 0
+    network = load_grasp_network(out)
+    assert network.name == "argnet" and network.step == 2
+    assert network.metadata["data"]["path"] == str(trained[0].resolve())
+    assert [entry["step"] for entry in network.metadata["log"]] == [2]
+    assert "no last.pt" in _fails(["train", "export", str(tmp_path), "--out", str(tmp_path / "x.pt")], capsys)
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "last.pt").write_text("not a checkpoint")
+    assert "not a grasp-network file" in _fails(["train", "export", str(tmp_path / "junk"), "--out",
+                                                 str(tmp_path / "x.pt")], capsys)
+    assert not (tmp_path / "x.pt").exists()
+
+
 def test_exported_weights_are_half_the_size_and_predict_alike(trained, tmp_path):
     shipped = export_grasp_network(trained[1], tmp_path / "argnet.pt", {"note": "test"})
     assert shipped.stat().st_size < 0.6 * trained[1].stat().st_size  # no optimiser, float16

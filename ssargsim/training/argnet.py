@@ -118,7 +118,8 @@ def _save(path: Path, state: dict) -> None:
 def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: bool = True,
           command: str | None = None) -> dict:
     """Trains (or resumes) on `data/train`, validating on `data/val`; returns the last log entry.
-    `command`, the command line of this piece, is appended to `out/commands.txt`."""
+    `command`, the command line of this piece, is appended to `out/commands.txt`; `out/data.json`
+    names the data and holds its data card."""
     data, out = Path(data), Path(out)
     torch.set_num_threads(config.threads)
     decode = DecodeConfig()
@@ -129,6 +130,9 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     if config_path.exists() and json.loads(config_path.read_text()) != asdict(config):
         raise ConfigError(f"{out} holds a training run with another configuration; resume it with the same one")
     config_path.write_text(json.dumps(asdict(config), indent=1))
+    card = data / "dataset.json"
+    (out / "data.json").write_text(json.dumps({"path": str(data.resolve()), "card": json.loads(card.read_text())
+                                               if card.is_file() else None}, indent=1))
     if command:
         with (out / "commands.txt").open("a") as commands:
             commands.write(command + "\n")
