@@ -21,6 +21,7 @@ from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pointcloud import observation_points, surface_normal
 from ssargsim.planning.registry import register_planner
+from ssargsim.planning.strategy import highest_first, object_heights
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 from ssargsim.sim.gripper import calibrate_gripper
 
@@ -84,13 +85,9 @@ class OraclePlanner:
         points = observation_points(observation, cfg.stride)
         seg = gt.segmentation[:: cfg.stride, :: cfg.stride]
         valid = np.isfinite(points[..., 0])
-        heights: list[tuple[float, int]] = []
-        for object_id in gt.object_ids:
-            mask = (seg == object_id) & valid
-            if mask.sum() >= cfg.min_points:
-                heights.append((float(np.percentile(points[mask][:, 2], 95)), object_id))
-        heights.sort(key=lambda h: (self._failures.get(h[1], 0) >= cfg.give_up_after, -h[0]))
-        return [object_id for _, object_id in heights], points[valid], seg[valid], observation.T_base_camera[:3, 3]
+        heights = object_heights(points, seg, gt.object_ids, cfg.min_points)
+        objects = highest_first(heights, self._failures, cfg.give_up_after)
+        return objects, points[valid], seg[valid], observation.T_base_camera[:3, 3]
 
     def _grasps_for(
         self, object_id: int, scene: np.ndarray, scene_ids: np.ndarray, viewpoint: np.ndarray, count: int,

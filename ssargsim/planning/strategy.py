@@ -1,0 +1,49 @@
+"""The collision-free strategy (paper Sec. V-D), shared by the oracle and the cascade planners.
+
+In a stacked pile the object on top is the one whose grasp disturbs nothing beneath it, so the
+objects are ordered by height, the highest first: an object's height is the 95th percentile of
+the base-frame z (metres, table top at 0) of its visible points. An object a planner has already
+failed on `give_up_after` times goes to the back of the order. (The other two parts of the
+strategy, keeping the grasp inside the target's mask and closing to the predicted width rather
+than the full stroke, are each planner's to apply: they depend on how it finds grasps.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+import numpy as np
+
+from ssargsim.errors import InputError
+
+HEIGHT_PERCENTILE = 95.0
+"""The percentile of an object's point heights that stands for its height (robust to stray points)."""
+
+
+def object_heights(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], min_points: int = 1) -> dict[int, float]:
+    """Height (m, base frame) of each object id with at least `min_points` valid points.
+
+    points: (H, W, 3) base-frame points, NaN where the depth is invalid; labels: (H, W) int, the
+    object id of each pixel (a segmentation, ground truth or predicted), 0 for none.
+    """
+    if points.shape[:2] != labels.shape or points.ndim != 3 or points.shape[2] != 3:
+        raise InputError(f"points {points.shape} and labels {labels.shape}: expected (H, W, 3) and (H, W)")
+    valid = np.isfinite(points[..., 0])
+    heights = {}
+    for object_id in ids:
+        mask = (labels == object_id) & valid
+        if mask.sum() >= min_points:
+            heights[int(object_id)] = float(np.percentile(points[mask][:, 2], HEIGHT_PERCENTILE))
+    return heights
+
+
+def highest_first(heights: Mapping[int, float], failures: Mapping[int, int] | None = None,
+                  give_up_after: int | None = None) -> list[int]:
+    """Object ids, the highest first; those failed on at least `give_up_after` times go last."""
+    failures = failures or {}
+
+    def key(object_id: int) -> tuple[bool, float]:
+        given_up = give_up_after is not None and failures.get(object_id, 0) >= give_up_after
+        return given_up, -heights[object_id]
+
+    return sorted(heights, key=key)

@@ -1,0 +1,38 @@
+"""The collision-free strategy's height order on constructed point clouds."""
+
+import numpy as np
+import pytest
+
+from ssargsim.errors import InputError
+from ssargsim.planning.strategy import highest_first, object_heights
+
+
+def _scene() -> tuple[np.ndarray, np.ndarray]:
+    """A 4 x 6 image: object 1 at 30 mm, object 2 at 80 mm (one stray point at 0.5 m), 3 at 50 mm."""
+    points = np.zeros((4, 6, 3))
+    labels = np.zeros((4, 6), dtype=int)
+    labels[:, 0:2], labels[:, 2:4], labels[:, 4:6] = 1, 2, 3
+    points[..., 2] = np.where(labels == 1, 0.03, np.where(labels == 2, 0.08, 0.05))
+    points[0, 2, 2] = 0.5  # a stray point: the 95th percentile of 8 points interpolates towards it
+    points[3, 5] = np.nan  # an invalid pixel of object 3
+    return points, labels
+
+
+def test_heights_are_the_95th_percentile_of_the_valid_points():
+    points, labels = _scene()
+    heights = object_heights(points, labels, [1, 2, 3, 4])
+    assert heights[1] == pytest.approx(0.03) and heights[3] == pytest.approx(0.05)
+    assert heights[2] == pytest.approx(0.08 + 0.65 * (0.5 - 0.08))  # rank 0.95 * 7 = 6.65 of 8
+    assert 4 not in heights  # no pixels
+    assert 3 not in object_heights(points, labels, [3], min_points=8)  # 7 valid points only
+
+
+def test_the_highest_goes_first_and_given_up_objects_last():
+    heights = {1: 0.03, 2: 0.08, 3: 0.05}
+    assert highest_first(heights) == [2, 3, 1]
+    assert highest_first(heights, {2: 2, 3: 1}, give_up_after=2) == [3, 1, 2]
+
+
+def test_shapes_are_checked():
+    with pytest.raises(InputError, match="expected"):
+        object_heights(np.zeros((4, 6, 3)), np.zeros((4, 5), dtype=int), [1])
