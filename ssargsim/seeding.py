@@ -29,6 +29,8 @@ class Stream(str, Enum):
     """Depth noise of a scene picture (keys: round)."""
     GRASP_DATA = "grasp_data"
     """Scenes of the simulated grasp data set (keys: scene index)."""
+    SEGMENTATION_DATA = "segmentation_data"
+    """Scenes of the simulated segmentation data set (keys: scene index, then what is drawn)."""
 
 
 def rng(stream: Stream, seed: int, *keys: int) -> np.random.Generator:
