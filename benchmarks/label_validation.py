@@ -143,7 +143,8 @@ def main() -> None:
     (args.out / "summary.md").write_text(
         f"# Antipodal labels against simulated grasp trials ({args.objects}, {args.scenes} scenes, seed {args.seed})\n\n"
         f"Command: `MUJOCO_GL=egl python benchmarks/label_validation.py --objects {args.objects} --scenes {args.scenes} "
-        f"--per-sample {args.per_sample} --seed {args.seed} --out {args.out}`; commit {record['commit']}.\n\n{table}\n")
+        f"--per-sample {args.per_sample} --seed {args.seed} --out {args.out}`; commit {record['commit']['commit'][:12]}"
+        f"{' (dirty)' if record['commit']['dirty'] else ''}, {record['wall_s']:.0f} s.\n\n{table}\n")
     print(table)
 
 

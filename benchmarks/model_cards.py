@@ -1,0 +1,109 @@
+"""Model cards for the shipped grasp networks: `assets/weights/<name>.md` beside each `<name>.pt`.
+
+Each card is written from what the weights file carries (`ssargsim train export`: the training
+commands, configuration, validation log, wall time and the data card) and from the Table I
+measurements of that same file (`benchmarks/table1.py --weights-dir assets/weights`): nothing in
+a card is typed by hand.
+
+    python benchmarks/model_cards.py [--weights-dir assets/weights] [--table1 benchmarks/results/table1/table1.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ssargsim.paths import REPO_ROOT
+from ssargsim.perception.grasping.weights import SHIPPED, load_grasp_network
+
+TITLES = {"argnet": "ARG-Net", "baseline": "Baseline (ARG-Net without CBAM)", "grconvnet": "GR-ConvNet"}
+
+
+def _accuracy(result: dict | None) -> str:
+    if not result:
+        return "not measured"
+    return f"{100 * result['accuracy']:.1f} % of {result['n_images']} images ({result['data']['path']})"
+
+
+def _commit(record: dict | None) -> str:
+    if not isinstance(record, dict) or not record.get("commit"):
+        return "unknown"
+    return record["commit"][:12] + (" (uncommitted changes)" if record.get("dirty") else "")
+
+
+def card(path: Path, row: dict | None, table1: Path) -> str:
+    """The Markdown card of one weights file."""
+    network = load_grasp_network(path)
+    meta, training = network.metadata, network.training
+    data = (meta.get("data") or {})
+    data_card = data.get("card") or {}
+    samples = data_card.get("samples", {})
+    parts = data_card.get("parts", {})
+    lines = [
+        f"# {TITLES[network.name]} — `{path.name}`", "",
+        f"Written by `benchmarks/model_cards.py` from the file's metadata and {table1}.", "",
+        "## Network", "",
+        f"- {network.parameters:,} parameters; file {path.stat().st_size / 1e6:.2f} MB (float16 weights, "
+        "loaded into float32).",
+        f"- Configuration: `{network.config}`.",
+        f"- Input: a single-target depth map (Algorithm 1), the centred square resized to {network.size} x "
+        f"{network.size}, min-max normalised to [-1, 1] (`ssargsim.perception.grasping.inputs`); trained on the "
+        f"`{network.depth}` depth.",
+        "- Output: quality, cos 2θ, sin 2θ and width maps; decoded by `ssargsim.perception.grasping.decoding`.",
+        "", "## Data", "",
+        f"- Folder: `{data.get('path')}`; objects `{data_card.get('objects')}`, seed {data_card.get('seed')}, "
+        f"{data_card.get('scenes')} scenes; samples {samples}.",
+        f"- Train objects ({len(parts.get('train', []))}): {', '.join(parts.get('train', []))}.",
+        f"- Validation objects ({len(parts.get('val', []))}): {', '.join(parts.get('val', []))}.",
+        f"- Recipe: `ssargsim data grasps --objects {data_card.get('objects')} --n {data_card.get('n')} --seed "
+        f"{data_card.get('seed')} --out DIR` at commit {_commit(data_card.get('commit'))}; scene config "
+        f"`{json.dumps(data_card.get('config'))}`.",
+        "", "## Training", "",
+        f"- {network.step} steps in {meta.get('elapsed_s', float('nan')) / 60:.1f} min of wall time on this "
+        "machine's CPU.",
+        f"- Configuration: `{json.dumps(training)}`.",
+        "- Command lines (one per resumed piece):", "",
+        *[f"      {command}" for command in meta.get("commands", [])], "",
+        "| step | loss | validation accuracy | minutes |", "|---:|---:|---:|---:|",
+        *[f"| {e['step']} | {'' if e.get('loss') is None else format(e['loss'], '.4f')} | "
+          f"{100 * e['val_accuracy']:.1f} % | {e.get('elapsed_s', float('nan')) / 60:.1f} |" for e in meta.get("log", [])],
+        "", "## Measured (Table I)", "",
+    ]
+    if row is None:
+        lines.append(f"Not in {table1}; run `benchmarks/table1.py --weights-dir {path.parent}`.")
+    else:
+        lines += [
+            f"- CPU latency, batch 1, 240 x 240: {row['ms']['plain']:.1f} ms as trained, {row['ms']['folded']:.1f} ms "
+            "with batch norms folded (median; threads and runs in table1.md).",
+            f"- Top-1 Jacquard accuracy (IoU > 0.25, angle < 30°): simulated test set {_accuracy(row.get('sim_test'))}; "
+            f"Jacquard samples {_accuracy(row.get('jacquard'))}; Cornell samples {_accuracy(row.get('cornell'))}.",
+        ]
+    lines += ["", f"Exported from `{meta.get('run')}` at commit {_commit(meta.get('exported_at_commit'))}.", ""]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--weights-dir", type=Path, default=REPO_ROOT / "assets" / "weights")
+    parser.add_argument("--table1", type=Path, default=REPO_ROOT / "benchmarks" / "results" / "table1" / "table1.json")
+    args = parser.parse_args()
+    rows = {}
+    if args.table1.is_file():
+        rows = {Path(r["weights"]).name: r for r in json.loads(args.table1.read_text())["rows"] if r.get("checkpoint")}
+    written = []
+    for name in SHIPPED:
+        path = args.weights_dir / f"{name}.pt"
+        if path.is_file():
+            path.with_suffix(".md").write_text(card(path, rows.get(path.name), args.table1))
+            written.append(str(path.with_suffix(".md")))
+    if not written:
+        print(f"model_cards: error: no shipped weights in {args.weights_dir}", file=sys.stderr)
+        return 1
+    print("written " + ", ".join(written))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
