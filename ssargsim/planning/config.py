@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ssargsim.errors import ConfigError
+from ssargsim.perception.grasping.config import DecodeConfig
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
 
@@ -99,3 +100,35 @@ class PoseConfig:
             raise ConfigError(f"PoseConfig: normal_radius > 0 and grasp_depth, table_clearance >= 0 m; got {self}")
         if not 0.0 <= self.max_tilt <= np.pi / 2:
             raise ConfigError(f"PoseConfig.max_tilt = {self.max_tilt}; it must be in [0, pi/2] rad")
+
+
+@dataclass(frozen=True)
+class CascadeConfig:
+    """The SS-ARGNet cascade (`ssargsim.planning.ssargnet.cascade`) and its ablations."""
+
+    collision_free: bool = True
+    """The collision-free strategy: targets in height order, the highest first (Sec. V-D). False:
+    every target at once and the global maximum of quality (the paper's ablation)."""
+    fixed_width: bool = False
+    """Open the gripper fully instead of to the predicted width (ablation)."""
+    pose: PoseConfig = field(default_factory=PoseConfig)
+    """`PoseConfig(align_normal=False)` gives the top-down (4-DoF) ablation."""
+    decode: DecodeConfig = field(default_factory=lambda: DecodeConfig(max_grasps=3, threshold=0.05))
+    """Peaks per target and the lowest quality kept."""
+    max_targets: int = 6
+    """Targets given to the grasp network per cycle, at most (in strategy order)."""
+    max_grasps: int = 8
+    """Grasps returned per cycle, best first (the executor tries them until one is reachable)."""
+    min_mask_pixels: int = 150
+    """Masks with fewer valid-depth pixels are dropped (frame pixels)."""
+    height_stride: int = 2
+    """Pixel stride of the point cloud that measures the objects' heights."""
+
+    def __post_init__(self) -> None:
+        for name in ("collision_free", "fixed_width"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"CascadeConfig.{name} = {getattr(self, name)!r}; it must be True or False")
+        for name in ("max_targets", "max_grasps", "min_mask_pixels", "height_stride"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"CascadeConfig.{name} = {value!r}; it must be an integer >= 1")

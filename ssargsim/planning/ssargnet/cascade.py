@@ -1,0 +1,120 @@
+"""The SS-ARGNet cascade (paper Fig. 2): masks -> Algorithm 1 -> grasp network -> 7-DoF grasps.
+
+One planning cycle on an RGB-D frame (robust depth, Eq. 1):
+  1. segmentation: one mask per object (`ssargsim.planning.ssargnet.segmenter`);
+  2. the collision-free strategy (Sec. V-D, `ssargsim.planning.strategy`): the objects ordered
+     by height, the highest first (or, without it, every object at once);
+  3. separation: Algorithm 1 on each target's mask, in the 240 x 240 workspace view;
+  4. grasp prediction: the network's four maps, the best peaks inside the target's mask;
+  5. pose: each peak to a 7-DoF grasp in the base frame (Eq. 9–16, `ssargsim.planning.pose`),
+     closing to the predicted width (or the full stroke with `fixed_width`).
+With the strategy the grasps come target by target in height order; without it, all targets'
+grasps sorted by quality (the global maximum first: the paper's ablation). Every grasp carries
+`info["timing"]`: the seconds of each stage of the cycle and `response`, their sum (the paper's
+response time, from the captured frames to the 7-DoF grasp).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ssargsim.errors import GeometryError, InputError
+from ssargsim.grasp import Grasp
+from ssargsim.perception.grasping.decoding import decode_grasps
+from ssargsim.perception.grasping.weights import GraspNetwork
+from ssargsim.planning.config import CascadeConfig
+from ssargsim.planning.pointcloud import depth_to_points
+from ssargsim.planning.pose import grasp_pose
+from ssargsim.planning.ssargnet.separation import separate_target
+from ssargsim.planning.ssargnet.view import SquareView, workspace_view
+from ssargsim.planning.strategy import highest_first, object_heights
+from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
+
+
+@dataclass(frozen=True)
+class Frame:
+    """An RGB-D frame and its camera: what the cascade plans on (inside the cell or outside it)."""
+
+    rgb: np.ndarray
+    """uint8 (H, W, 3)."""
+    depth: np.ndarray
+    """float32 (H, W) metres along the optical axis, 0 = invalid (the robust depth of Eq. 1)."""
+    K: np.ndarray
+    T_base_camera: np.ndarray
+    """4x4 pose of the OpenCV camera frame in the base frame (identity: plan in the camera frame)."""
+    workspace_center: tuple[float, float] | None = None
+    workspace_half_extents: tuple[float, float] | None = None
+    """The pile region (base frame, m): the view is the square around it; None: the centred
+    square of the frame."""
+
+
+def frame_view(frame: Frame, size: int) -> SquareView:
+    """The network's square view of a frame: around the workspace if known, else the centred square."""
+    h, w = frame.depth.shape
+    if frame.workspace_center is not None and frame.workspace_half_extents is not None:
+        return workspace_view(frame.K, frame.T_base_camera, (w, h), frame.workspace_center,
+                              frame.workspace_half_extents, size=size)
+    side = min(h, w)
+    return SquareView((w - side) // 2, (h - side) // 2, side, size)
+
+
+def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
+                 tip_depth: float = 0.0, segmentation_s: float = 0.0) -> list[Grasp]:
+    """Ranked 7-DoF grasps (base frame) of a frame and its object masks (K, H, W) bool.
+
+    `segmentation_s` is the time the masks took (reported in each grasp's timing).
+    """
+    masks = np.asarray(masks, dtype=bool)
+    if masks.ndim != 3 or masks.shape[1:] != frame.depth.shape:
+        raise InputError(f"masks {masks.shape} must be a (K, H, W) stack on the {frame.depth.shape} depth image")
+    timing = {"segmentation": segmentation_s, "strategy": 0.0, "separation": 0.0, "grasp": 0.0, "pose": 0.0}
+    start = time.perf_counter()
+    masks = masks[[(m & (frame.depth > 0)).sum() >= config.min_mask_pixels for m in masks]]
+    labels = np.zeros(frame.depth.shape, dtype=np.int32)
+    for k, mask in enumerate(masks, start=1):
+        labels[mask & (labels == 0)] = k
+    stride = config.height_stride
+    points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, stride)
+    heights = object_heights(points, labels[::stride, ::stride], range(1, len(masks) + 1))
+    order = highest_first(heights) if config.collision_free else sorted(heights)
+    view = frame_view(frame, network.size)
+    timing["strategy"] = time.perf_counter() - start
+    per_target: list[list[Grasp]] = []
+    for target in order[: config.max_targets]:
+        mask = masks[target - 1]
+        clock = time.perf_counter()
+        single = view.crop(separate_target(mask & (frame.depth > 0), frame.depth))  # Algorithm 1
+        mask_view = view.crop(mask)
+        timing["separation"] += time.perf_counter() - clock
+        clock = time.perf_counter()
+        peaks = decode_grasps(network.maps(single), config.decode, mask=mask_view)
+        timing["grasp"] += time.perf_counter() - clock
+        clock = time.perf_counter()
+        found = []
+        for row, col, angle, width, quality in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths, peaks.qualities):
+            centre = view.to_frame(np.array([[col, row]], dtype=float))[0]
+            opening = GRIPPER_MAX_WIDTH if config.fixed_width else None
+            try:
+                grasp = grasp_pose(centre, float(angle), float(width) * view.scale, frame.depth, frame.K,
+                                   frame.T_base_camera, config.pose, tip_depth=tip_depth, quality=float(quality))
+            except GeometryError:
+                continue  # no depth under the peak: the next peak
+            if opening is not None:
+                grasp = Grasp(grasp.position, grasp.rotvec, opening, grasp.quality, None, grasp.info)
+            grasp.info.update({"mask_index": int(target - 1), "height_m": heights[target]})
+            found.append(grasp)
+        timing["pose"] += time.perf_counter() - clock
+        if found:
+            per_target.append(found)
+        if config.collision_free and sum(map(len, per_target)) >= config.max_grasps:
+            break
+    grasps = [g for found in per_target for g in found]
+    if not config.collision_free:
+        grasps.sort(key=lambda g: -g.quality)  # the global maximum of quality over all targets
+    timing["response"] = sum(timing.values())
+    for grasp in grasps:
+        grasp.info["timing"] = dict(timing)
+    return grasps[: config.max_grasps]

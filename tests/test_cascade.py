@@ -1,0 +1,86 @@
+"""The cascade on a constructed frame: strategy order, masks, width and timing (no trained weights)."""
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from ssargsim.errors import InputError
+from ssargsim.perception.grasping import ArgNetConfig, GraspMaps
+from ssargsim.perception.grasping.weights import GraspNetwork
+from ssargsim.planning.config import CascadeConfig
+from ssargsim.planning.ssargnet.cascade import Frame, frame_view, plan_cascade
+
+K = np.array([[500.0, 0.0, 100.0], [0.0, 500.0, 80.0], [0.0, 0.0, 1.0]])
+T_BASE_CAMERA = np.eye(4)
+T_BASE_CAMERA[:3, :3] = np.diag([1.0, -1.0, -1.0])
+T_BASE_CAMERA[:3, 3] = [0.0, 0.0, 0.5]
+
+
+class _AreaNet(nn.Module):
+    """Quality = the fraction of the input nearer than the background, everywhere (a bigger target
+    scores higher); angle 0; width 30 px."""
+
+    def forward(self, images: torch.Tensor) -> GraspMaps:
+        area = (images < 0.999).float().mean(dim=(2, 3), keepdim=True)
+        quality = area.expand_as(images).contiguous()
+        return GraspMaps(quality, torch.ones_like(images), torch.zeros_like(images), torch.full_like(images, 0.2))
+
+
+def _frame() -> tuple[Frame, np.ndarray]:
+    """A table 0.5 m below the camera; a large low box (30 mm) and a small high one (80 mm)."""
+    depth = np.full((160, 200), 0.5, np.float32)
+    masks = np.zeros((2, 160, 200), bool)
+    masks[0, 40:120, 40:80] = True  # low and large
+    masks[1, 60:100, 110:140] = True  # high and small
+    depth[masks[0]], depth[masks[1]] = 0.47, 0.42
+    rgb = np.zeros((160, 200, 3), np.uint8)
+    return Frame(rgb, depth, K, T_BASE_CAMERA), masks
+
+
+def _network() -> GraspNetwork:
+    return GraspNetwork(_AreaNet(), ArgNetConfig(), 64, "stereo", 0, 0)
+
+
+def test_the_strategy_grasps_the_highest_object_first_inside_its_mask():
+    frame, masks = _frame()
+    grasps = plan_cascade(frame, masks, _network(), CascadeConfig(), tip_depth=0.02)
+    first = grasps[0]
+    assert first.info["mask_index"] == 1
+    assert first.info["surface_point"][2] == pytest.approx(0.08, abs=1e-6)
+    u, v = first.info["centre_uv"]
+    assert masks[1][int(round(v)), int(round(u))]
+    assert abs(first.rotation[:, 0] @ [1.0, 0.0, 0.0]) == pytest.approx(1.0, abs=1e-6)  # angle 0: along image u
+    # 30 px of the 64 px view is 30 * 160 / 64 frame px, at 0.42 m.
+    assert first.width == pytest.approx(30 * 160 / 64 * 0.42 / 500.0, rel=1e-6)
+
+
+def test_without_the_strategy_the_global_quality_maximum_goes_first():
+    frame, masks = _frame()
+    grasps = plan_cascade(frame, masks, _network(), CascadeConfig(collision_free=False))
+    assert grasps[0].info["mask_index"] == 0  # the larger, lower box scores higher
+    assert [g.quality for g in grasps] == sorted((g.quality for g in grasps), reverse=True)
+
+
+def test_fixed_width_opens_fully_and_timing_adds_up():
+    frame, masks = _frame()
+    grasps = plan_cascade(frame, masks, _network(), CascadeConfig(fixed_width=True), segmentation_s=0.25)
+    assert {g.width for g in grasps} == {0.085}
+    timing = grasps[0].info["timing"]
+    assert timing["segmentation"] == 0.25
+    assert timing["response"] == pytest.approx(sum(v for k, v in timing.items() if k != "response"))
+
+
+def test_tiny_masks_are_dropped_and_bad_masks_refused():
+    frame, masks = _frame()
+    speck = np.zeros((1, 160, 200), bool)
+    speck[0, 5:8, 5:8] = True
+    assert plan_cascade(frame, speck, _network(), CascadeConfig()) == []
+    with pytest.raises(InputError, match="masks"):
+        plan_cascade(frame, masks[:, :10], _network(), CascadeConfig())
+
+
+def test_without_a_workspace_the_view_is_the_centred_square():
+    frame, _ = _frame()
+    view = frame_view(frame, 64)
+    assert (view.u0, view.v0, view.side, view.size) == (20, 0, 160, 64)
