@@ -1,0 +1,89 @@
+"""The cascade as benchmark planners: the masks' source and the ablations, each a registered name.
+
+  ss-argnet-oracle-masks   ground-truth masks instead of SS-Net (privileged: the segmentation
+                           stage's ceiling), ARG-Net, the collision-free strategy, 7-DoF.
+The shipped ARG-Net weights are used unless a planner is built with others. torch is imported
+when a cascade planner is built, not when the registry loads (listing planners stays light).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from ssargsim.grasp import Grasp
+from ssargsim.planning.config import CascadeConfig
+from ssargsim.planning.context import PlannerContext
+from ssargsim.planning.observation import Observation, Privilege
+from ssargsim.planning.registry import register_planner
+from ssargsim.sim.gripper import calibrate_gripper
+
+if TYPE_CHECKING:
+    from ssargsim.perception.grasping.weights import GraspNetwork
+    from ssargsim.planning.ssargnet.cascade import Frame
+
+
+class Segmenter(Protocol):
+    """One boolean mask per object of an observation: (K, H, W) on its pixel grid."""
+
+    def masks(self, observation: Observation) -> np.ndarray:
+        ...
+
+
+class GroundTruthSegmenter:
+    """The ground-truth masks of the objects still in play (needs Privilege.GROUND_TRUTH)."""
+
+    def masks(self, observation: Observation) -> np.ndarray:
+        truth = observation.ground_truth
+        return np.stack([truth.segmentation == k for k in truth.object_ids]) if truth.object_ids else \
+            np.zeros((0, *observation.depth.shape), bool)
+
+
+def observation_frame(observation: Observation) -> "Frame":
+    """The cascade's frame of a benchmark observation (the workspace known)."""
+    from ssargsim.planning.ssargnet.cascade import Frame
+
+    return Frame(observation.rgb, observation.depth, observation.K, observation.T_base_camera,
+                 observation.workspace_center, observation.workspace_half_extents)
+
+
+class CascadePlanner:
+    """SS-ARGNet's planning cycle on a segmenter's masks and a grasp network."""
+
+    privileges: frozenset[Privilege] = frozenset()
+
+    def __init__(self, segmenter: Segmenter, context: PlannerContext | None = None,
+                 config: CascadeConfig = CascadeConfig(), grasp_weights: str | Path = "argnet",
+                 network: "GraspNetwork | None" = None) -> None:
+        from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
+
+        self.context = context or PlannerContext()
+        self.config = config
+        self.segmenter = segmenter
+        self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)))
+        self._tip_depth = calibrate_gripper(self.context.cell).tip_depth_for_width(0.0)
+
+    def plan(self, observation: Observation) -> list[Grasp]:
+        """Ranked 7-DoF grasps; each carries `info["timing"]` (seconds per stage, `response`)."""
+        from ssargsim.planning.ssargnet.cascade import plan_cascade
+
+        start = time.perf_counter()
+        masks = self.segmenter.masks(observation)
+        segmentation_s = time.perf_counter() - start
+        return plan_cascade(observation_frame(observation), masks, self.network, self.config, self._tip_depth,
+                            segmentation_s)
+
+
+@register_planner("ss-argnet-oracle-masks")
+class OracleMasksPlanner(CascadePlanner):
+    """The cascade on ground-truth masks: the ceiling of its segmentation stage (privileged)."""
+
+    privileges = frozenset({Privilege.GROUND_TRUTH})
+
+    def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = CascadeConfig(),
+                 grasp_weights: str | Path = "argnet", network: "GraspNetwork | None" = None) -> None:
+        super().__init__(GroundTruthSegmenter(), context, config, grasp_weights, network)
+
