@@ -145,6 +145,19 @@ def cmd_data_grasps(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_data_segmentation(args: argparse.Namespace) -> int:
+    """Simulated instance segmentation data in COCO format (ssargsim.datasets.segmentation_dataset)."""
+    from ssargsim.datasets.segmentation_dataset import write_segmentation_dataset
+
+    run = write_segmentation_dataset(Path(args.out), args.objects, args.arrangement, args.n, seed=args.seed,
+                                     progress=not args.quiet)
+    images = ", ".join(f"{part} {count} images" for part, count in run.card["images"].items())
+    pace = f", {run.seconds / run.new_scenes:.1f} s a scene" if run.new_scenes else ""
+    print(f"{args.out}: {images} ({run.new_scenes} new scenes in {run.seconds:.0f} s{pace}); COCO files in "
+          f"{args.out}/annotations/, data card {args.out}/dataset.json")
+    return 0
+
+
 def cmd_train_argnet(args: argparse.Namespace) -> int:
     """Trains (or resumes) a grasp network on Jacquard-format data (ssargsim.training.argnet)."""
     from ssargsim.training.argnet import train
@@ -293,6 +306,15 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_data_grasps)
+    q = data.add_parser("segmentation", help="instance segmentation of piles in COCO format (resumable)")
+    q.add_argument("--objects", choices=("pool", "similar", "unknown", "adversarial"), default="pool",
+                   help="pool: the grasp data's training pool, train/val by scene; a split: test only")
+    q.add_argument("--arrangement", choices=("adjacent", "stacked", "mixed"), default="mixed")
+    q.add_argument("--n", type=_int_at_least(1), required=True, help="images to write (at least), one a scene")
+    q.add_argument("--seed", type=_int_at_least(0), default=0)
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.add_argument("--out", type=_out_dir, required=True)
+    q.set_defaults(func=cmd_data_segmentation)
 
     p = sub.add_parser("train", help="train the networks (seeded, checkpointed, resumable)")
     train_sub = p.add_subparsers(dest="train_command", required=True)

@@ -36,6 +36,21 @@ from ssargsim.sim.objects import ObjectLibrary
 OBJECT_SETS = ("pool", "similar", "unknown")
 
 
+def load_objects(objects: str, seed: int, procedural_count: int) -> tuple[ObjectLibrary, list[str]]:
+    """The library for an object set and the names of its procedural shapes (`pool` only: written
+    once per seed under the cache, then reused; the library then admits the excluded candidates)."""
+    procedural_root = cache_dir() / "procedural" / f"seed{seed}"
+    procedural = write_procedural_objects(procedural_root, procedural_count, seed) if objects == "pool" else []
+    library = ObjectLibrary.load(extra_roots=[procedural_root] if procedural else None, admit_excluded=objects == "pool")
+    return library, procedural
+
+
+def training_pool(library: ObjectLibrary, procedural: list[str]) -> list[str]:
+    """The training pool: the similar split, the YCB candidates the eligibility rule leaves out (in
+    neither split) and the procedural shapes `procedural`; never the unknown or adversarial split."""
+    return library.names("similar") + list(library.excluded()) + procedural
+
+
 def object_parts(library: ObjectLibrary, objects: str, seed: int, validation_fraction: float,
                  procedural: list[str]) -> dict[str, list[str]]:
     """The object names of each part (train / val, or test) for an object set."""
@@ -43,9 +58,7 @@ def object_parts(library: ObjectLibrary, objects: str, seed: int, validation_fra
         raise ConfigError(f"--objects {objects!r}: use one of {OBJECT_SETS}")
     if objects == "unknown":
         return {"test": library.names("unknown")}
-    names = library.names("similar")
-    if objects == "pool":
-        names = names + [n for n, s in library.excluded().items()] + procedural
+    names = training_pool(library, procedural) if objects == "pool" else library.names("similar")
     order = seeding.rng(Stream.GRASP_DATA, seed, 2_000_000).permutation(len(names))
     n_val = max(1, int(round(validation_fraction * len(names))))
     val = sorted(names[i] for i in order[:n_val])
@@ -62,9 +75,7 @@ def write_grasp_dataset(
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise SsargsimError(f"--out {out} is a file; give a folder")
-    procedural_root = cache_dir() / "procedural" / f"seed{seed}"
-    procedural = write_procedural_objects(procedural_root, procedural_count, seed) if objects == "pool" else []
-    library = ObjectLibrary.load(extra_roots=[procedural_root] if procedural else None, admit_excluded=objects == "pool")
+    library, procedural = load_objects(objects, seed, procedural_count)
     parts = object_parts(library, objects, seed, validation_fraction, procedural)
     card = {"objects": objects, "n": n, "seed": seed, "parts": parts, "config": asdict(config),
             "validation_fraction": validation_fraction, "procedural_count": procedural_count}
