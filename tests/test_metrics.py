@@ -6,6 +6,7 @@ import json
 from dataclasses import replace
 from itertools import cycle
 
+import numpy as np
 import pytest
 
 from ssargsim.bench.metrics import (
@@ -256,3 +257,16 @@ def test_per_object_table_counts_failures_lost_and_left() -> None:
     assert table["oo"]["failures"] == {"missed": 1} and table["oo"]["left_on_table"] == 1
     assert table["ooo"]["lost"] == 1 and table["o"]["declutter_rate"] == 1.0
     assert "| oo | 1 | 0 | 0.0% | missed 1 | 0 | 1 |" in object_table(table)
+
+
+def test_response_times_come_from_the_planners_stage_times() -> None:
+    attempts, rounds = table_iii(next(iter(TABLE_III)))
+    timed = [replace(a, response_timing_s={"segmentation": 0.1 * (k + 1), "grasp": 0.1, "response": 0.1 * (k + 2)})
+             for k, a in enumerate(attempts)]
+    summary = summarize(timed, rounds)
+    responses = [0.1 * (k + 2) for k in range(len(timed))]
+    assert summary["response_time_median_s"] == pytest.approx(float(np.median(responses)))
+    assert summary["response_time_p95_s"] == pytest.approx(float(np.percentile(responses, 95)))
+    assert summary["response_stage_share"]["grasp"] == pytest.approx(0.1 * len(timed) / sum(responses))
+    untimed = summarize(attempts, rounds)
+    assert untimed["response_time_median_s"] is None and untimed["response_stage_share"] == {}

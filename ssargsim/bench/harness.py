@@ -90,6 +90,16 @@ def resolve_target(grasp: Grasp, capture: Capture, remaining: Iterable[int], win
     return max(keep)[1] if keep else None
 
 
+def _timing(grasps: object) -> dict[str, float]:
+    """The stage times a planner reported with its plan (`Grasp.info["timing"]`), if any."""
+    if not isinstance(grasps, list) or not grasps or not isinstance(getattr(grasps[0], "info", None), dict):
+        return {}
+    timing = grasps[0].info.get("timing")
+    if not isinstance(timing, dict):
+        return {}
+    return {str(k): float(v) for k, v in timing.items() if isinstance(v, (int, float))}
+
+
 class Rollouts:
     """Privilege.SIMULATOR: a candidate grasp rolled out on a copy of the current state.
 
@@ -263,7 +273,7 @@ def run_round(
                 displacement_m=displacement, disturbance_m=disturbance, remaining=len(remaining),
                 settled=settled, settle_time_s=settle_time, sim_time_s=result.sim_time_s if executed else 0.0,
                 capture_time_s=capture_time, planning_time_s=planning_time, ik_time_s=ik_time,
-                execution_time_s=execution_time,
+                execution_time_s=execution_time, response_timing_s=_timing(grasps),
             )
             attempts.append(record)
             if hasattr(planner, "feedback"):

@@ -25,7 +25,9 @@ each rate is a seeded cluster bootstrap over rounds (rounds resampled with repla
 ratio of sums recomputed, percentiles 2.5 and 97.5); with fewer than two rounds it is
 [0, 1]. The Wilson interval, which treats attempts as independent, is given beside it.
 Collision, disturbance and execution-time means are over executed attempts; planning time over
-all attempts. With nothing to divide by, rates and means are None.
+all attempts. The response time (median, p95) and each stage's share of it are over the attempts
+whose planner reported stage times (`AttemptRecord.response_timing_s`). With nothing to divide
+by, rates and means are None.
 """
 
 from __future__ import annotations
@@ -112,6 +114,8 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
     per_round_objects = [r.n_objects for r in rounds]
     disturbances = [a.disturbance_m for a in executed if a.disturbance_m is not None]
     planning = [a.planning_time_s for a in attempts]
+    timed = [a for a in attempts if "response" in a.response_timing_s]
+    response = [a.response_timing_s["response"] for a in timed]
     return {
         "privileged": any(r.privileged for r in rounds) or any(a.privileged for a in attempts),
         "headline": HEADLINE,
@@ -144,6 +148,10 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "mean_planning_time_s": _mean(planning),
         "median_planning_time_s": float(np.median(planning)) if planning else None,
         "mean_execution_time_s": _mean([a.execution_time_s for a in executed]),
+        "response_time_median_s": _percentile(response, 50),
+        "response_time_p95_s": _percentile(response, 95),
+        "response_stage_share": {stage: _ratio(sum(a.response_timing_s.get(stage, 0.0) for a in timed), sum(response))
+                                 for stage in sorted({k for a in timed for k in a.response_timing_s} - {"response"})},
     }
 
 
@@ -271,6 +279,10 @@ def _ratio(numerator: int, denominator: int) -> float | None:
 
 def _mean(values: Sequence[float]) -> float | None:
     return float(math.fsum(values) / len(values)) if values else None
+
+
+def _percentile(values: Sequence[float], q: float) -> float | None:
+    return float(np.percentile(values, q)) if values else None
 
 
 def _percent(value: float | None) -> str:

@@ -78,6 +78,10 @@ class AttemptRecord:
     ik_time_s: float = field(default=0.0, compare=False)
     execution_time_s: float = field(default=0.0, compare=False)
     """Wall time of the executor for the candidates tried (IK planning and physics)."""
+    response_timing_s: dict[str, float] = field(default_factory=dict, compare=False)
+    """The planner's own stage times (s) of this cycle, from `Grasp.info["timing"]` of its first
+    grasp when it reports them (the cascade: segmentation, strategy, separation, grasp, pose and
+    `response`, their sum: the paper's response time); empty otherwise."""
 
     @property
     def executed(self) -> bool:
