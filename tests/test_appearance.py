@@ -59,7 +59,7 @@ def test_the_same_seed_gives_the_same_model_and_another_seed_another(library, sc
         apply_appearance(first, np.random.default_rng(5))
 
 
-def test_the_default_build_is_unchanged_and_only_the_data_writer_asks_for_appearance(library, scene):
+def test_the_default_build_is_unchanged_and_only_data_writers_ask_for_appearance(library, scene):
     before = _fields(build_cell(scene, library).model)
     apply_appearance(build_cell(scene, library), np.random.default_rng(1))
     assert _equal(_fields(build_cell(scene, library).model), before)
@@ -69,7 +69,8 @@ def test_the_default_build_is_unchanged_and_only_the_data_writer_asks_for_appear
         tree = ast.parse(path.read_text())
         if any(isinstance(node, ast.ImportFrom) and node.module == "ssargsim.sim.appearance" for node in ast.walk(tree)):
             users.append(path.relative_to(root).as_posix())
-    assert users == ["datasets/segmentation_dataset.py"]
+    assert "datasets/segmentation_dataset.py" in users  # data writers only: the benchmark never varies the look
+    assert all(user.startswith(("datasets/", "training/")) for user in users), users
 
 
 def test_the_capture_reports_the_jittered_camera_pose(library, scene):

@@ -131,17 +131,16 @@ def _read_log(path: Path) -> list[dict]:
     """The logged scenes; a last line cut by a kill is dropped from the file (its scene is redone)."""
     if not path.exists():
         return []
-    lines = path.read_bytes().split(b"\n")
-    entries, kept = [], 0
-    for line in lines:
+    *lines, last = path.read_bytes().split(b"\n")
+    entries = []
+    for number, line in enumerate(lines, start=1):
         try:
             entries.append(json.loads(line))
         except json.JSONDecodeError:
-            break
-        kept += len(line) + 1
-    if kept < path.stat().st_size:
+            raise InputError(f"{path}: line {number} is not JSON; the log is damaged, make the data in another --out") from None
+    if last:  # no newline yet: the write of its scene was cut
         with path.open("r+b") as handle:
-            handle.truncate(kept)
+            handle.truncate(path.stat().st_size - len(last))
     return entries
 
 
