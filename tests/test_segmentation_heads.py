@@ -215,7 +215,7 @@ def test_network_image_crops_and_resizes_the_window():
     rgb[20:596, 40:1064] = 255
     depth = np.full((720, 1280), 0.75, np.float32)
     depth[200:300, 300:400] = 0.70
-    depth[0:10] = 0.0  # invalid
+    depth[500:596, 900:1064] = 0.0  # invalid: network rows 240-287, columns 430-511
     window = Window(40, 20, 1024, 576)
     assert window.network_size(DetectorConfig()) == (512, 288)
     assert Window(0, 0, 800, 600).network_size(DetectorConfig()) == (384, 288)
@@ -224,6 +224,7 @@ def test_network_image_crops_and_resizes_the_window():
     torch.testing.assert_close(image[:3], torch.ones(3, 288, 512))
     assert float(image[3, 0, 0]) == 0.0  # the median depth of the window
     assert float(image[3, (250 - 20) // 2, (350 - 40) // 2]) == pytest.approx(-0.05)  # 5 cm above it
+    assert float(image[3, 260, 470]) == 0.0  # invalid depth is not 0.75 m below the table
     assert network_image(rgb, None, Window.full(1280, 720), DetectorConfig()).shape == (3, 288, 512)
     with pytest.raises(InputError, match="uint8"):
         network_image(rgb.astype(np.float32), None, window, DetectorConfig())

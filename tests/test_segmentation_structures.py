@@ -62,6 +62,13 @@ def test_mask_boxes_are_tight_pixel_boxes():
     np.testing.assert_allclose(masks.boxes().area()[0], masks.area()[0])
 
 
+def test_masks_copy_unless_given_read_only_bool():
+    frame = np.zeros((2, 720, 1280), bool)
+    assert not np.shares_memory(BitMasks(frame).masks, frame)
+    frame.flags.writeable = False
+    assert BitMasks(frame).masks is frame
+
+
 def test_masks_must_be_binary():
     with pytest.raises(InputError, match="boolean"):
         BitMasks(np.full((1, 2, 2), 0.7))

@@ -55,7 +55,7 @@ def network_image(rgb: np.ndarray, depth: np.ndarray | None, window: Window, con
     """(C, H_n, W_n) float32 network input from a frame: RGB (H, W, 3) uint8 as [0, 1], and for
     RGB-D (depth given, m, 0 = invalid, registered to the RGB) a fourth channel of depth minus the
     window's median valid depth (m; 0 where invalid), so that a camera at another height gives the
-    same input. Cropped to `window` and resized (INTER_AREA when shrinking) to its network size."""
+    same input; the median is taken on every 4th pixel each way (a full-frame median: 17 ms). Cropped to `window` and resized (INTER_AREA when shrinking) to its network size."""
     if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
         raise InputError(f"network_image: expected an RGB frame (H, W, 3) uint8, got {rgb.shape} {rgb.dtype}")
     height, width = rgb.shape[:2]
@@ -69,7 +69,14 @@ def network_image(rgb: np.ndarray, depth: np.ndarray | None, window: Window, con
         if depth.shape != (height, width):
             raise InputError(f"network_image: depth is {depth.shape}; expected the RGB frame's {(height, width)}")
         crop = np.asarray(depth[rows, cols], dtype=np.float32)
-        valid = crop > 0
-        relative = np.where(valid, crop - (np.median(crop[valid]) if valid.any() else 0.0), 0.0)
-        channels.append(cv2.resize(relative.astype(np.float32), size, interpolation=interpolation)[..., None])
+        relative = crop - _median_depth(crop)
+        relative[~(crop > 0)] = 0.0
+        channels.append(cv2.resize(relative, size, interpolation=interpolation)[..., None])
     return torch.from_numpy(np.concatenate(channels, axis=2).transpose(2, 0, 1).copy())
+
+
+def _median_depth(depth: np.ndarray) -> float:
+    """Median (m) of the valid depths on every 4th pixel each way; 0 if there is none."""
+    sample = depth[::4, ::4]
+    valid = sample[sample > 0]
+    return float(np.median(valid)) if valid.size else 0.0

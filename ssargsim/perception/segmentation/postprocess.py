@@ -31,12 +31,13 @@ def frame_instances(detections: dict[str, torch.Tensor], window: Window, frame_s
     scores = detections["scores"].detach().cpu().numpy()
     keep = np.flatnonzero(scores >= score_threshold)
     keep = keep[np.argsort(-scores[keep], kind="stable")]
-    probabilities = detections["masks"].detach().cpu().numpy()[keep, 0].astype(np.float32)
-    net_height, net_width = detections["masks"].shape[-2:]
+    probabilities = detections["masks"].detach().cpu().numpy()
+    net_height, net_width = probabilities.shape[-2:]
     sx, sy = window.width / net_width, window.height / net_height  # frame px per network px
     boxes = detections["boxes"].detach().cpu().numpy()[keep] * [sx, sy, sx, sy] + [window.u0, window.v0] * 2
     masks = np.zeros((len(keep), frame_height, frame_width), bool)
-    for mask, probability in zip(masks, probabilities):
+    for mask, index in zip(masks, keep):
+        probability = np.asarray(probabilities[index, 0], dtype=np.float32)
         region = _support(probability, sx, sy, window)
         if region is None:
             continue
@@ -47,6 +48,7 @@ def frame_instances(detections: dict[str, torch.Tensor], window: Window, frame_s
                                flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
         mask[window.v0 + top : window.v0 + bottom, window.u0 + left : window.u0 + right] = patch > mask_threshold
     labels = detections["labels"].detach().cpu().numpy()[keep]
+    masks.flags.writeable = False  # BitMasks takes a read-only array as it is
     return Instances(BitMasks(masks), Boxes(boxes), scores[keep], labels)
 
 

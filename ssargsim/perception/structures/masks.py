@@ -15,12 +15,16 @@ from ssargsim.perception.structures.boxes import Boxes
 
 @dataclass(frozen=True)
 class BitMasks:
-    """N masks (N, H, W) bool of one H x W image; a read-only copy."""
+    """N masks (N, H, W) bool of one H x W image; a read-only copy (a read-only bool array is kept
+    as it is: frame-sized masks are large)."""
 
     masks: np.ndarray
 
     def __post_init__(self) -> None:
-        masks = np.array(self.masks)
+        given = self.masks
+        if isinstance(given, np.ndarray) and given.dtype == bool and given.ndim == 3 and not given.flags.writeable:
+            return
+        masks = np.array(given)
         if masks.ndim != 3:
             raise InputError(f"BitMasks: masks must have shape (N, H, W), got {masks.shape}")
         if masks.dtype != bool:
