@@ -230,3 +230,17 @@ def test_network_image_crops_and_resizes_the_window():
         network_image(rgb.astype(np.float32), None, window, DetectorConfig())
     with pytest.raises(InputError, match="Window.width = 0"):
         Window(0, 0, 0, 10)
+
+
+def test_a_frame_goes_through_a_network_and_back():
+    model = TINY_MODELS["ssnet"]().eval()
+    model.roi_heads.score_thresh = 0.0
+    rgb = np.random.default_rng(0).integers(0, 256, (720, 1280, 3), dtype=np.uint8)
+    window = Window(160, 90, 960, 540)
+    image = network_image(rgb, None, window, TINY)
+    assert image.shape == (3, 54, 96)
+    with torch.inference_mode():
+        instances = frame_instances(model([image])[0], window, (1280, 720), score_threshold=0.0)
+    assert len(instances) > 0 and instances.image_size == (720, 1280)
+    assert not instances.masks.masks[:, :90].any() and not instances.masks.masks[:, :, :160].any()
+    assert np.all(instances.boxes.xyxy[:, :2] >= [160, 90]) and np.all(instances.boxes.xyxy[:, 2:] <= [1120, 630])
