@@ -2,6 +2,7 @@
 
 import contextlib
 import io
+import json
 import os
 from dataclasses import replace
 from pathlib import Path
@@ -87,7 +88,11 @@ def test_the_pool_holds_no_unknown_or_adversarial_object_and_test_sets_one_split
 
 
 def _files(root: Path) -> dict[str, bytes]:
-    return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+    """Every file's bytes; of the data card, all but the commit (others may commit meanwhile)."""
+    files = {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+    card = json.loads(files["dataset.json"])
+    files["dataset.json"] = json.dumps({k: v for k, v in card.items() if k != "commit"}).encode()
+    return files
 
 
 def test_a_data_set_is_written_and_a_resumed_run_gives_the_same_files(tmp_path):

@@ -27,28 +27,12 @@ from ssargsim import seeding
 from ssargsim.provenance import git_commit
 from ssargsim.datasets.grasp_scenes import GraspSceneConfig, scene_samples
 from ssargsim.datasets.jacquard import write_jacquard_sample
-from ssargsim.datasets.procedural import write_procedural_objects
+from ssargsim.datasets.pool import load_objects, training_pool
 from ssargsim.errors import ConfigError, SsargsimError
-from ssargsim.paths import cache_dir
 from ssargsim.seeding import Stream
 from ssargsim.sim.objects import ObjectLibrary
 
 OBJECT_SETS = ("pool", "similar", "unknown")
-
-
-def load_objects(objects: str, seed: int, procedural_count: int) -> tuple[ObjectLibrary, list[str]]:
-    """The library for an object set and the names of its procedural shapes (`pool` only: written
-    once per seed under the cache, then reused; the library then admits the excluded candidates)."""
-    procedural_root = cache_dir() / "procedural" / f"seed{seed}"
-    procedural = write_procedural_objects(procedural_root, procedural_count, seed) if objects == "pool" else []
-    library = ObjectLibrary.load(extra_roots=[procedural_root] if procedural else None, admit_excluded=objects == "pool")
-    return library, procedural
-
-
-def training_pool(library: ObjectLibrary, procedural: list[str]) -> list[str]:
-    """The training pool: the similar split, the YCB candidates the eligibility rule leaves out (in
-    neither split) and the procedural shapes `procedural`; never the unknown or adversarial split."""
-    return library.names("similar") + list(library.excluded()) + procedural
 
 
 def object_parts(library: ObjectLibrary, objects: str, seed: int, validation_fraction: float,

@@ -33,7 +33,7 @@ from tqdm import tqdm
 
 from ssargsim import seeding
 from ssargsim.datasets.coco import annotations_path, instance_annotations, write_coco, write_frame
-from ssargsim.datasets.grasp_dataset import load_objects, training_pool
+from ssargsim.datasets.pool import load_objects, training_pool
 from ssargsim.errors import ConfigError, InputError, SceneGenerationError, SsargsimError
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
