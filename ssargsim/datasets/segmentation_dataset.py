@@ -167,8 +167,11 @@ def write_segmentation_dataset(
     previous = json.loads(card_path.read_text()) if card_path.exists() else {}
     if previous:
         wanted = json.loads(json.dumps(card))
-        if any(previous.get(k) != v for k, v in wanted.items() if k != "n"):
-            raise SsargsimError(f"{out} holds a data set made with other arguments; use another --out")
+        differ = [k if len(repr(previous.get(k))) > 40 else f"{k} {previous.get(k)!r}"
+                  for k, v in wanted.items() if k != "n" and previous.get(k) != v]
+        if differ:
+            raise SsargsimError(f"{out} holds a data set made with other arguments (there: {', '.join(differ)}); "
+                                "use another --out")
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "scenes.jsonl"
     done = _read_log(log_path)
