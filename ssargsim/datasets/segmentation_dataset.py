@@ -17,7 +17,10 @@ Arrangement: adjacent, stacked (2-15 objects), or mixed (`stacked_probability` o
 stacked). `scenes.jsonl` logs every finished scene with its annotations (flushed and fsynced): a
 run resumes after the last logged scene, and a scene cut by a kill is redone (it is
 deterministic). The COCO files `annotations/<part>.json` are written from the log at the end of
-every run; `dataset.json` records the objects, seed, config and commit.
+every run; `dataset.json` records the objects, seed, config and commit. Besides COCO's fields an
+image record holds `scene`, `arrangement`, `split` (the object set), `part`, `objects` (names by
+object id), `K` (pixels), `T_base_camera` (the jittered camera, metres, base frame) and `pile`
+(the settled `Scene`, whose geometry `build_cell` rebuilds exactly).
 """
 
 from __future__ import annotations
