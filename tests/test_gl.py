@@ -19,3 +19,15 @@ def test_torch_training_after_egl_rendering_does_not_crash():
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0 and "ok" in result.stdout, result.stderr[-2000:]
+
+
+def test_the_rendering_data_paths_do_not_import_torch():
+    """The grasp and segmentation data render with EGL; they must not pull torch (and with it triton)
+    in through the perception structures. Run in a fresh interpreter."""
+    import subprocess
+
+    code = ("import sys; import ssargsim.datasets.grasp_dataset, ssargsim.datasets.segmentation_dataset; "
+            "print('torch' in sys.modules)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "False"

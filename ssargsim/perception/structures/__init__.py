@@ -1,15 +1,21 @@
-"""Perception data structures: grasp rectangles, boxes, instance masks and instances in the image plane."""
+"""Perception data structures: grasp rectangles, boxes, instance masks and instances in the image plane.
 
-from ssargsim.perception.structures.boxes import Boxes
-from ssargsim.perception.structures.grasp_rectangles import (
-    GraspRectangles,
-    angle_difference,
-    iou,
-    pairwise_iou,
-    wrap_angle,
-)
-from ssargsim.perception.structures.instances import Instances
-from ssargsim.perception.structures.masks import BitMasks
+The names below load on first use (PEP 562): grasp rectangles need only numpy and OpenCV, so the
+simulated grasp data, which renders with EGL, never imports torch through them (boxes do).
+"""
 
-__all__ = ["BitMasks", "Boxes", "GraspRectangles", "Instances", "angle_difference", "iou", "pairwise_iou",
-           "wrap_angle"]
+from importlib import import_module
+
+_EXPORTS = {
+    "Boxes": "boxes", "BitMasks": "masks", "Instances": "instances",
+    "GraspRectangles": "grasp_rectangles", "angle_difference": "grasp_rectangles", "iou": "grasp_rectangles",
+    "pairwise_iou": "grasp_rectangles", "wrap_angle": "grasp_rectangles",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> object:
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(import_module(f"{__name__}.{_EXPORTS[name]}"), name)
