@@ -25,6 +25,7 @@ def test_the_rendering_data_paths_do_not_import_torch():
     """The grasp and segmentation data render with EGL; they must not pull torch (and with it triton)
     in through the perception structures. Run in a fresh interpreter."""
     import subprocess
+    import sys
 
     code = ("import sys; import ssargsim.datasets.grasp_dataset, ssargsim.datasets.segmentation_dataset; "
             "print('torch' in sys.modules)")
