@@ -232,6 +232,39 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    """The paper's tables (ssargsim.bench.tables): Table III, Table IV, the collision ablation."""
+    from ssargsim.bench import tables
+    from ssargsim.planning.registry import planner_factory
+
+    chosen = tables.profile(args.profile)
+    common = {"seed_offset": args.seed_offset, "workers": args.workers, "progress": not args.quiet}
+    if args.bench_command == "table3":
+        if args.planner and len(args.planner) != 1:
+            raise SsargsimError(f"table3 runs one planner; got {args.planner}")
+        planner = (args.planner or ["ss-argnet"])[0]
+        planner_factory(planner)  # an unknown planner fails here, before --out is created
+        tables.write_table3(args.out, planner, chosen, **common)
+        report, written = "table3.md", "table3.md, table3.csv, table3.json"
+    elif args.bench_command == "table4":
+        planners = args.planner or list(tables.TABLE4_PLANNERS)
+        for name in planners:
+            planner_factory(name)
+        tables.write_table4(args.out, planners, chosen, **common)
+        report, written = "table4.md", "table4.md, table4.csv, table4.json"
+    else:
+        pair = tuple(args.planner) if args.planner else ("ss-argnet", "ss-argnet-no-cf")
+        if len(pair) != 2:
+            raise SsargsimError(f"collision-ablation compares two planners (with, without); got {list(pair)}")
+        for name in pair:
+            planner_factory(name)
+        tables.write_collision_ablation(args.out, chosen, planners=pair, **common)
+        report, written = "collision_ablation.md", "collision_ablation.md, collision_ablation.json"
+    print((Path(args.out) / report).read_text())
+    print(f"written {args.out}: {written}; run folders in {args.out}/runs/")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """A quick, visible benchmark: the oracle clears one adjacent and one stacked round."""
     from ssargsim.bench.config import HarnessConfig
@@ -354,6 +387,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("planners", help="list registered planners")
     p.set_defaults(func=cmd_planners)
+
+    p = sub.add_parser("bench", help="the paper's tables: Table III, Table IV, the collision ablation")
+    bench_sub = p.add_subparsers(dest="bench_command", required=True)
+    for name, text in (("table3", "one planner on the five Table III groups (default ss-argnet)"),
+                       ("table4", "every rival and ablation on the stacked and unknown groups"),
+                       ("collision-ablation", "with and without the collision-free strategy on the stacked groups")):
+        q = bench_sub.add_parser(name, help=text)
+        q.add_argument("--profile", choices=("quick", "paper"), default="quick",
+                       help="quick: one round per group at its smallest count; paper: nine rounds per group")
+        q.add_argument("--planner", action="append", help="planner(s) to run instead of the defaults (repeatable)")
+        q.add_argument("--seed-offset", type=_int_at_least(0), default=0,
+                       help="shift every group's seed: 0 = the seeds the project was tuned on")
+        q.add_argument("--workers", type=_int_at_least(1), default=1)
+        q.add_argument("--quiet", action="store_true", help="no progress bar")
+        q.add_argument("--out", type=_out_dir, required=True)
+        q.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("demo", help="quick benchmark with pictures and video")
     p.add_argument("--planner", default="oracle")

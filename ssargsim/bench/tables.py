@@ -1,0 +1,261 @@
+"""The paper's tables as benchmark reports: Table III, Table IV and the collision-strategy ablation.
+
+Each report runs (or resumes) ordinary run folders, one per planner, under its --out folder
+(`<out>/runs/<planner>/`), on the groups of `scenes/table3.toml` in a profile:
+  quick  every group, one round at its smallest object count (the headless CI benchmark);
+  paper  the paper's protocol: nine rounds per group at 8/10/12 objects (3/4/5 adversarial).
+`seed_offset` k shifts every group's base seed by k: new scenes, never tuned on (offset 0 is
+the seeds the project was tuned on). Tables are written as Markdown, CSV and JSON beside the
+run folders; the paper's values stand beside ours and are never used to compute ours.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ssargsim import seeding
+from ssargsim.bench.config import HarnessConfig
+from ssargsim.bench.harness import RunFolder, run_benchmark
+from ssargsim.bench.metrics import OVERALL
+from ssargsim.bench.records import RoundRecord
+from ssargsim.errors import ConfigError
+from ssargsim.paths import SCENES_DIR
+from ssargsim.provenance import git_commit
+from ssargsim.seeding import Stream
+from ssargsim.sim.scenario import Scenario, load_scenario_file
+
+PROFILES = ("quick", "paper")
+TABLE3_GROUPS = ("similar-adjacent", "similar-stacked", "unknown-adjacent", "unknown-stacked", "adversarial-adjacent")
+TABLE4_GROUPS = ("similar-stacked", "unknown-adjacent", "unknown-stacked")
+"""Table IV's columns: stacked, unknown, and both."""
+STACKED_GROUPS = ("similar-stacked", "unknown-stacked")
+
+PAPER_TABLE3 = {  # Table III: scenes, N_O, SG+FG, FG, C_R
+    "similar-adjacent": (9, 90, 97, 7, 0.928),
+    "similar-stacked": (9, 90, 103, 13, 0.874),
+    "unknown-adjacent": (9, 90, 101, 11, 0.891),
+    "unknown-stacked": (9, 90, 106, 16, 0.849),
+    "adversarial-adjacent": (9, 36, 39, 3, 0.923),
+}
+PAPER_TABLE4 = (  # Table IV as printed: method, stacked, unknown, DoF, C_R (reported, not run here)
+    ("OCID-Grasp [32]", False, True, 4, 0.716),
+    ("ROI-GD [33]", True, False, 4, 0.838),
+    ("GR-ConvNet [13]", True, True, 4, 0.833),
+    ("6-DoF GraspNet [34] + Ins. Segmentation [35]", False, True, 6, 0.627),
+    ("Object Instance + CollisionNet [27]", False, True, 6, 0.803),
+    ("SS-ARGNet (paper): unknown adjacent", False, True, 7, 0.891),
+    ("SS-ARGNet (paper): similar stacked", True, False, 7, 0.874),
+    ("SS-ARGNet (paper): unknown stacked", True, True, 7, 0.849),
+)
+PAPER_ABLATION = {"ss-argnet": 0.874, "ss-argnet-no-cf": 0.687}
+"""Sec. V-D: with and without the collision-free strategy (similar stacked)."""
+TABLE4_PLANNERS = ("ss-argnet", "ss-argnet-no-cf", "ss-argnet-4dof", "ss-argnet-fixed-width",
+                   "ss-argnet-oracle-masks", "grconvnet", "oracle")
+DOF = {"ss-argnet-4dof": 4, "grconvnet": 4}
+"""Degrees of freedom of a planner's grasps where not 7."""
+
+
+@dataclass(frozen=True)
+class Profile:
+    """How many rounds of which sizes each group runs."""
+
+    name: str
+    rounds: int | None
+    """Rounds per group; None: the scenario file's."""
+    smallest_count_only: bool
+
+    def apply(self, scenario: Scenario, seed_offset: int) -> Scenario:
+        counts = (min(scenario.counts),) if self.smallest_count_only else scenario.counts
+        return replace(scenario, counts=counts, rounds=self.rounds or scenario.rounds, seed=scenario.seed + seed_offset)
+
+
+def profile(name: str) -> Profile:
+    """The named profile (`quick` or `paper`)."""
+    if name == "quick":
+        return Profile("quick", 1, True)
+    if name == "paper":
+        return Profile("paper", None, False)
+    raise ConfigError(f"--profile {name!r}: use one of {PROFILES}")
+
+
+def groups(names: Sequence[str], chosen: Profile, seed_offset: int = 0, file: Path | None = None) -> list[Scenario]:
+    """The named groups of the Table III file in a profile."""
+    if seed_offset < 0:
+        raise ConfigError(f"seed_offset must be >= 0, got {seed_offset}")
+    path = file or SCENES_DIR / "table3.toml"
+    available = load_scenario_file(path)
+    missing = [n for n in names if n not in available]
+    if missing:
+        raise ConfigError(f"{path} has no group {missing}; it has {sorted(available)}")
+    return [chosen.apply(available[n], seed_offset) for n in names]
+
+
+def run_planners(planners: Sequence[str], scenarios: list[Scenario], out: Path, workers: int,
+                 config: HarnessConfig = HarnessConfig(), progress: bool = True) -> dict[str, dict]:
+    """Runs (or resumes) each planner on the scenarios in `out/runs/<planner>`; their summaries."""
+    return {p: run_benchmark(scenarios, p, Path(out) / "runs" / p, workers=workers, config=config, progress=progress)
+            for p in planners}
+
+
+def _cell(s: dict[str, Any], key: str, digits: int = 1, scale: float = 100.0, unit: str = " %") -> str:
+    value = s.get(key)
+    return "n/a" if value is None else f"{scale * value:.{digits}f}{unit}"
+
+
+def _interval(s: dict[str, Any]) -> str:
+    lo, hi = s["completion_rate_ci95"]
+    return f"[{100 * lo:.1f}, {100 * hi:.1f}]" if s["rounds"] > 1 else "(1 round)"
+
+
+def table3_rows(summary: dict, order: Sequence[str] = TABLE3_GROUPS) -> dict[str, dict]:
+    """table3.json: group -> the harness summary's metrics (with the response-time keys), in
+    `order`, then OVERALL."""
+    by_scenario = summary["by_scenario"]
+    names = [n for n in order if n in by_scenario] + [n for n in by_scenario if n not in order and n != OVERALL]
+    return {name: dict(by_scenario[name]) for name in [*names, OVERALL]}
+
+
+def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_offset: int) -> str:
+    """Table III laid out as the paper's, our columns and then the paper's."""
+    header = ("| Objects / Scene | Scenes | N_O | SG+FG | FG | C_R [95 % cluster bootstrap] | DR | Lost | "
+              "Collisions / attempt | Disturbance (mm) | Response median / p95 (s) | paper: scenes, N_O, SG+FG, FG, C_R |")
+    lines = [header, "|" + "|".join(["---"] + ["---:"] * 11) + "|"]
+    for name, s in rows.items():
+        paper = PAPER_TABLE3.get(name)
+        paper_cell = "" if paper is None else f"{paper[0]}, {paper[1]}, {paper[2]}, {paper[3]}, {100 * paper[4]:.1f} %"
+        response = "n/a" if s.get("response_time_median_s") is None else \
+            f"{s['response_time_median_s']:.3f} / {s['response_time_p95_s']:.3f}"
+        lines.append(
+            f"| {name} | {s['rounds']} | {s['n_objects']} | {s['attempts']} | {s['failures']} | "
+            f"{_cell(s, 'completion_rate')} {_interval(s)} | {_cell(s, 'declutter_rate')} | {s['lost']} | "
+            f"{_cell(s, 'collisions_per_attempt', 2, 1.0, '')} | {_cell(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
+            f"{response} | {paper_cell} |")
+    privileged = any(s.get("privileged") for s in rows.values())
+    return (f"# Table III — `{planner}`{' (PRIVILEGED)' if privileged else ''}, profile `{chosen.name}`, "
+            f"seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n\nC_R = SG/(SG+FG): successful grasps over "
+            "attempts. The paper's values are its real-robot results (Table III), shown for comparison only.\n")
+
+
+def _csv(rows: list[dict[str, Any]]) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def _csv_row(group: str, s: dict[str, Any], **extra: Any) -> dict[str, Any]:
+    return {**extra, "group": group, "rounds": s["rounds"], "n_objects": s["n_objects"], "attempts": s["attempts"],
+            "failures": s["failures"], "completion_rate": s["completion_rate"],
+            "completion_rate_ci95_low": s["completion_rate_ci95"][0], "completion_rate_ci95_high": s["completion_rate_ci95"][1],
+            "declutter_rate": s["declutter_rate"], "lost": s["lost"], "collisions_per_attempt": s["collisions_per_attempt"],
+            "mean_disturbance_m": s["mean_disturbance_m"], "response_time_median_s": s.get("response_time_median_s"),
+            "response_time_p95_s": s.get("response_time_p95_s"), "privileged": s["privileged"]}
+
+
+def _provenance(chosen: Profile, seed_offset: int, planners: Sequence[str]) -> dict[str, Any]:
+    return {"profile": chosen.name, "seed_offset": seed_offset, "planners": list(planners), "commit": git_commit()}
+
+
+def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0, workers: int = 1,
+                 config: HarnessConfig = HarnessConfig(), progress: bool = True,
+                 scenario_file: Path | None = None) -> dict[str, dict]:
+    """Runs Table III for one planner and writes table3.md, table3.csv, table3.json to `out`."""
+    scenarios = groups(TABLE3_GROUPS, chosen, seed_offset, scenario_file)
+    summary = run_planners([planner], scenarios, out, workers, config, progress)[planner]
+    rows = table3_rows(summary)
+    out = Path(out)
+    (out / "table3.md").write_text(table3_markdown(rows, planner, chosen, seed_offset))
+    (out / "table3.csv").write_text(_csv([_csv_row(g, s, planner=planner) for g, s in rows.items()]))
+    (out / "table3.json").write_text(json.dumps(rows | {"_provenance": _provenance(chosen, seed_offset, [planner])},
+                                                indent=1))
+    return rows
+
+
+def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_offset: int) -> str:
+    """Table IV: each planner's C_R on the stacked, unknown and both groups, then the paper's rows."""
+    lines = ["| Method | Privileged | DoF | " + " | ".join(f"{g} C_R [95 %]" for g in TABLE4_GROUPS) + " |",
+             "|---|---|---:|" + "---:|" * len(TABLE4_GROUPS)]
+    for planner, rows in results.items():
+        cells = [f"{_cell(rows[g], 'completion_rate')} {_interval(rows[g])}" if g in rows else "n/a" for g in TABLE4_GROUPS]
+        privileged = any(s.get("privileged") for s in rows.values())
+        lines.append(f"| `{planner}` (run here) | {'yes' if privileged else 'no'} | {DOF.get(planner, 7)} | "
+                     + " | ".join(cells) + " |")
+    lines += ["", "Reported in the paper (real robot; **not run here**):", "",
+              "| Method | Stacked | Unknown | DoF | C_R |", "|---|---|---|---:|---:|"]
+    lines += [f"| {m} | {'yes' if s else '-'} | {'yes' if u else '-'} | {d} | {100 * c:.1f} % |" for m, s, u, d, c in PAPER_TABLE4]
+    return (f"# Table IV — profile `{chosen.name}`, seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n")
+
+
+def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offset: int = 0, workers: int = 1,
+                 config: HarnessConfig = HarnessConfig(), progress: bool = True,
+                 scenario_file: Path | None = None) -> dict[str, dict[str, dict]]:
+    """Runs every planner on Table IV's groups; writes table4.md, table4.csv, table4.json."""
+    scenarios = groups(TABLE4_GROUPS, chosen, seed_offset, scenario_file)
+    summaries = run_planners(planners, scenarios, out, workers, config, progress)
+    results = {p: {g: s for g, s in table3_rows(summary, TABLE4_GROUPS).items() if g != OVERALL}
+               for p, summary in summaries.items()}
+    out = Path(out)
+    (out / "table4.md").write_text(table4_markdown(results, chosen, seed_offset))
+    (out / "table4.csv").write_text(_csv([_csv_row(g, s, planner=p) for p, rows in results.items()
+                                          for g, s in rows.items()]))
+    (out / "table4.json").write_text(json.dumps(results | {"_provenance": _provenance(chosen, seed_offset, planners)},
+                                                indent=1))
+    return results
+
+
+def paired_difference(with_rounds: Sequence[RoundRecord], without_rounds: Sequence[RoundRecord],
+                      resamples: int = 2000, seed: int = 0) -> dict[str, float]:
+    """C_R with minus C_R without over the same scenes, and its 95 % paired cluster-bootstrap
+    interval (rounds resampled together, each arm's ratio of sums recomputed)."""
+    keyed = {r.key: r for r in without_rounds}
+    pairs = [(r, keyed[r.key]) for r in with_rounds if r.key in keyed]
+    if not pairs:
+        raise ConfigError("no round was run by both planners; run the ablation on the same groups and seeds")
+    a = np.array([[r.successes, r.attempts] for r, _ in pairs], float)
+    b = np.array([[r.successes, r.attempts] for _, r in pairs], float)
+
+    def difference(index: np.ndarray) -> float:
+        return float(a[index, 0].sum() / a[index, 1].sum() - b[index, 0].sum() / b[index, 1].sum())
+
+    rng = seeding.rng(Stream.BOOTSTRAP, seed, len(pairs))
+    draws = [difference(rng.integers(len(pairs), size=len(pairs))) for _ in range(resamples)]
+    return {"difference": difference(np.arange(len(pairs))), "ci95_low": float(np.percentile(draws, 2.5)),
+            "ci95_high": float(np.percentile(draws, 97.5)), "paired_rounds": len(pairs)}
+
+
+def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, workers: int = 1,
+                             planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf"),
+                             config: HarnessConfig = HarnessConfig(), progress: bool = True,
+                             scenario_file: Path | None = None) -> dict[str, Any]:
+    """With and without the collision-free strategy on the stacked groups: collision_ablation.md/.json."""
+    scenarios = groups(STACKED_GROUPS, chosen, seed_offset, scenario_file)
+    summaries = run_planners(planners, scenarios, out, workers, config, progress)
+    rounds = {p: RunFolder(Path(out) / "runs" / p).finished_rounds() for p in planners}
+    paired = paired_difference(rounds[planners[0]], rounds[planners[1]])
+    lines = ["| Planner | group | C_R [95 %] | Collisions / attempt | Attempts with a collision | Disturbance (mm) |",
+             "|---|---|---:|---:|---:|---:|"]
+    for p in planners:
+        for g, s in table3_rows(summaries[p], STACKED_GROUPS).items():
+            lines.append(f"| `{p}` | {g} | {_cell(s, 'completion_rate')} {_interval(s)} | "
+                         f"{_cell(s, 'collisions_per_attempt', 2, 1.0, '')} | {_cell(s, 'collision_attempt_fraction')} | "
+                         f"{_cell(s, 'mean_disturbance_m', 1, 1000.0, '')} |")
+    text = (f"# Collision-free strategy ablation — profile `{chosen.name}`, seed offset {seed_offset}\n\n"
+            + "\n".join(lines) + f"\n\nPaired difference of C_R (`{planners[0]}` minus `{planners[1]}`, same scenes): "
+            f"{100 * paired['difference']:+.1f} points, 95 % paired cluster bootstrap [{100 * paired['ci95_low']:+.1f}, "
+            f"{100 * paired['ci95_high']:+.1f}] over {paired['paired_rounds']} rounds. Paper (Sec. V-D): "
+            f"{100 * PAPER_ABLATION['ss-argnet']:.1f} % with, {100 * PAPER_ABLATION['ss-argnet-no-cf']:.1f} % without.\n")
+    result = {"planners": list(planners), "paired_difference": paired,
+              "by_planner": {p: table3_rows(summaries[p], STACKED_GROUPS) for p in planners}, "_provenance": _provenance(chosen, seed_offset, planners)}
+    out = Path(out)
+    (out / "collision_ablation.md").write_text(text)
+    (out / "collision_ablation.json").write_text(json.dumps(result, indent=1))
+    return result
