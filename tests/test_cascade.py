@@ -84,3 +84,29 @@ def test_without_a_workspace_the_view_is_the_centred_square():
     frame, _ = _frame()
     view = frame_view(frame, 64)
     assert (view.u0, view.v0, view.side, view.size) == (20, 0, 160, 64)
+
+
+class _NearestNet(nn.Module):
+    """Quality = how near the camera a pixel is (the input's -1 is nearest); angle 0; width 30 px."""
+
+    def forward(self, images: torch.Tensor) -> GraspMaps:
+        return GraspMaps((1.0 - images) / 2.0, torch.ones_like(images), torch.zeros_like(images),
+                         torch.full_like(images, 0.2))
+
+
+def test_the_grconvnet_rival_grasps_the_whole_scene_top_down_by_quality():
+    from ssargsim.planning.grconvnet import GRConvNetPlanner
+    from ssargsim.planning.observation import Observation
+
+    frame, masks = _frame()
+    depth = frame.depth.copy()
+    depth[masks[1]] = 0.40 + 0.0002 * np.arange(masks[1].sum())  # the high box is not flat: one best pixel
+    observation = Observation(frame.rgb, depth, K, T_BASE_CAMERA, (0.0, 0.0), (0.1, 0.08))
+    planner = GRConvNetPlanner(network=GraspNetwork(_NearestNet(), ArgNetConfig(), 64, "stereo", 0, 0))
+    grasps = planner.plan(observation)
+    assert grasps and [g.quality for g in grasps] == sorted((g.quality for g in grasps), reverse=True)
+    u, v = grasps[0].info["centre_uv"]
+    assert masks[1][int(round(v)), int(round(u))]  # the nearest surface: the high box
+    for grasp in grasps:
+        np.testing.assert_allclose(grasp.approach, [0.0, 0.0, -1.0], atol=1e-9)
+    assert "response" in grasps[0].info["timing"]

@@ -35,7 +35,7 @@ class Planner(Protocol):
 
 
 _REGISTRY: dict[str, Callable[..., Planner]] = {}
-_BUILTIN_MODULES = ("ssargsim.planning.oracle", "ssargsim.planning.ssargnet.planner")
+_BUILTIN_MODULES = ("ssargsim.planning.oracle", "ssargsim.planning.ssargnet.planner", "ssargsim.planning.grconvnet")
 
 
 def register_planner(name: str) -> Callable[[Callable[..., Planner]], Callable[..., Planner]]:

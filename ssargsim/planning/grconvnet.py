@@ -1,0 +1,73 @@
+"""`grconvnet`: the planar rival of Table IV — GR-ConvNet on the whole scene, 4-DoF, global maximum.
+
+No segmentation and no separation: the robust depth of the whole 240 x 240 workspace view goes
+into the network (GR-ConvNet's own use: one map for the scene), the highest-quality peaks of the
+scene are the grasps, best first, each converted top-down (`PoseConfig(align_normal=False)`) by
+`ssargsim.planning.pose`. The shipped GR-ConvNet weights (`assets/weights/grconvnet.pt`) are
+used unless it is built with others. Not privileged.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ssargsim.errors import GeometryError
+from ssargsim.grasp import Grasp
+from ssargsim.planning.config import CascadeConfig
+from ssargsim.planning.context import PlannerContext
+from ssargsim.planning.observation import Observation, Privilege
+from ssargsim.planning.registry import register_planner
+from ssargsim.sim.gripper import calibrate_gripper
+
+if TYPE_CHECKING:
+    from ssargsim.perception.grasping.weights import GraspNetwork
+
+
+@register_planner("grconvnet")
+class GRConvNetPlanner:
+    """GR-ConvNet's grasps on the whole workspace view, straight down, by quality alone."""
+
+    privileges: frozenset[Privilege] = frozenset()
+
+    def __init__(self, context: PlannerContext | None = None, config: CascadeConfig | None = None,
+                 grasp_weights: str | Path = "grconvnet", network: "GraspNetwork | None" = None) -> None:
+        from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
+
+        self.context = context or PlannerContext()
+        base = config or CascadeConfig()
+        self.config = replace(base, collision_free=False, pose=replace(base.pose, align_normal=False),
+                              decode=replace(base.decode, max_grasps=base.max_grasps))
+        self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)))
+        self._tip_depth = calibrate_gripper(self.context.cell).tip_depth_for_width(0.0)
+
+    def plan(self, observation: Observation) -> list[Grasp]:
+        """Up to `max_grasps` top-down grasps over the whole scene, the best quality first."""
+        from ssargsim.perception.grasping.decoding import decode_grasps
+        from ssargsim.planning.pose import grasp_pose
+        from ssargsim.planning.ssargnet.cascade import frame_view
+        from ssargsim.planning.ssargnet.planner import observation_frame
+
+        start = time.perf_counter()
+        frame = observation_frame(observation)
+        view = frame_view(frame, self.network.size)
+        peaks = decode_grasps(self.network.maps(view.crop(frame.depth)), self.config.decode)
+        grasp_s = time.perf_counter() - start
+        clock = time.perf_counter()
+        grasps = []
+        for row, col, angle, width, quality in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths, peaks.qualities):
+            centre = view.to_frame(np.array([[col, row]], dtype=float))[0]
+            try:
+                grasps.append(grasp_pose(centre, float(angle), float(width) * view.scale, frame.depth, frame.K,
+                                         frame.T_base_camera, self.config.pose, self._tip_depth, float(quality)))
+            except GeometryError:
+                continue
+        timing = {"grasp": grasp_s, "pose": time.perf_counter() - clock}
+        timing["response"] = sum(timing.values())
+        for grasp in grasps:
+            grasp.info["timing"] = dict(timing)
+        return grasps
