@@ -39,6 +39,14 @@ class Window:
         """The whole frame."""
         return cls(0, 0, frame_width, frame_height)
 
+    @classmethod
+    def centred(cls, frame_width: int, frame_height: int, fraction: float) -> Window:
+        """The centred crop keeping `fraction` (0, 1] of the frame's width and height (1: the whole frame)."""
+        if not 0.0 < fraction <= 1.0:
+            raise InputError(f"Window.centred: fraction = {fraction!r}; expected a number in (0, 1]")
+        width, height = max(round(frame_width * fraction), 1), max(round(frame_height * fraction), 1)
+        return cls((frame_width - width) // 2, (frame_height - height) // 2, width, height)
+
     def check_inside(self, frame_width: int, frame_height: int) -> None:
         """InputError unless the window lies inside a frame_width x frame_height frame."""
         if self.u0 + self.width > frame_width or self.v0 + self.height > frame_height:
