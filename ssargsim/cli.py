@@ -173,6 +173,23 @@ def cmd_train_argnet(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train_ssnet(args: argparse.Namespace) -> int:
+    """Trains (or resumes) SS-Net or its Mask R-CNN rival on COCO-format piles (ssargsim.training.ssnet)."""
+    from ssargsim.training.segmentation_config import SegTrainConfig
+    from ssargsim.training.ssnet import train
+
+    given = {"model": args.model, "input": args.input, "steps": args.steps, "batch_size": args.batch_size,
+             "max_minutes": args.minutes, "seed": args.seed, "threads": args.threads,
+             "validate_every": args.validate_every, "checkpoint_every": args.checkpoint_every,
+             "val_images": args.val_images, "warmup_steps": args.warmup_steps}
+    config = SegTrainConfig(**{k: v for k, v in given.items() if v is not None})
+    entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet,
+                  command=" ".join(["ssargsim", *sys.argv[1:]]))
+    print(f"{args.out}: step {entry['step']}, validation mean IoU {entry.get('val_mean_iou')}, recall@0.5 "
+          f"{entry.get('val_recall_50')}; checkpoint {args.out}/last.pt, log {args.out}/log.jsonl")
+    return 0
+
+
 def cmd_train_export(args: argparse.Namespace) -> int:
     """The shipped form of a training run (float16 weights, its commands, log and data card)."""
     from ssargsim.training.export import export_run
@@ -194,6 +211,42 @@ def cmd_eval_argnet(args: argparse.Namespace) -> int:
                               EvalConfig(overlays=args.overlays, depth=args.depth, threads=args.threads))
     print(f"{checkpoint.name} step {checkpoint.step} on {args.data} ({metrics['data']['format']}): accuracy "
           f"{100 * metrics['accuracy']:.1f} % ({metrics['n_correct']}/{metrics['n_images']}); {args.out}/metrics.json")
+    return 0
+
+
+def cmd_eval_ssnet(args: argparse.Namespace) -> int:
+    """Mean IoU, recall@0.5 and COCO AP of a segmentation network on COCO frames (ssargsim.training.segmentation_evaluation)."""
+    from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
+    from ssargsim.training.segmentation_evaluation import SegEvalConfig, evaluate_segmentation, evaluation_parts
+
+    config = SegEvalConfig(parts=tuple(args.part or ()), overlays=args.overlays, max_images=args.max_images,
+                           threads=args.threads)
+    weights = resolve_segmentation_weights(args.weights)
+    evaluation_parts(Path(args.data), config.parts)  # a bad --data fails here, before the weights are loaded
+    network = load_segmentation_network(weights)
+    metrics = evaluate_segmentation(network, Path(args.data), Path(args.out), config)
+    ap = "n/a" if metrics["ap"] is None else f"{metrics['ap']:.3f}"
+    print(f"{network.kind} step {network.step} on {args.data} {metrics['data']['parts']}: mean IoU "
+          f"{metrics['mean_iou']:.3f}, recall@0.5 {100 * metrics['recall_50']:.1f} %, AP {ap} "
+          f"({metrics['n_images']} images, {metrics['n_instances']} objects); {args.out}/metrics.json")
+    return 0
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    """Instance masks of one image file (ssargsim.training.segment)."""
+    import torch
+
+    from ssargsim.perception.segmentation import Window
+    from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
+    from ssargsim.training.segment import read_frame, segment_file
+
+    read_frame(Path(args.rgb), args.depth and Path(args.depth), args.depth_scale)  # bad images fail before loading
+    network = load_segmentation_network(resolve_segmentation_weights(args.weights))
+    torch.set_num_threads(args.threads)
+    summary = segment_file(network, Path(args.rgb), Path(args.out), args.depth and Path(args.depth), args.depth_scale,
+                           Window(*args.window) if args.window else None, args.score_threshold)
+    print(f"{args.rgb}: {len(summary['instances'])} instances ({network.kind}, {1e3 * summary['seconds']:.0f} ms); "
+          f"{args.out}/overlay.png, masks.png, masks.npz, instances.json")
     return 0
 
 
@@ -368,8 +421,30 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_train_argnet)
+    q = train_sub.add_parser("ssnet", help="SS-Net or its Mask R-CNN rival on COCO-format piles")
+    q.add_argument("--model", choices=("ssnet", "maskrcnn"), default="ssnet")
+    q.add_argument("--data", required=True, help="a folder with annotations/train.json and val.json "
+                                                 "(ssargsim data segmentation --objects pool)")
+    q.add_argument("--input", choices=("rgb", "rgbd"), default=None, help="network input (default: rgb)")
+    q.add_argument("--steps", type=_int_at_least(1), default=None,
+                   help="the schedule's length (the cosine learning rate reaches 0 there; default 16000)")
+    q.add_argument("--warmup-steps", type=_int_at_least(0), default=None,
+                   help="steps of the linear warm-up of the learning rate, fewer than --steps (default 500)")
+    q.add_argument("--batch-size", type=_int_at_least(1), default=None, help="frames a step (default 2)")
+    q.add_argument("--minutes", type=_positive_float, default=None,
+                   help="wall-time limit of this piece, at most 120 (default 110); the same command resumes")
+    q.add_argument("--validate-every", type=_int_at_least(1), default=None, help="steps (default 500)")
+    q.add_argument("--checkpoint-every", type=_int_at_least(1), default=None,
+                   help="steps between checkpoints: a kill loses at most this many (default 50)")
+    q.add_argument("--val-images", type=_int_at_least(1), default=None,
+                   help="val frames scored at each validation (default 60)")
+    q.add_argument("--threads", type=_int_at_least(1), default=None, help="torch threads (default 2)")
+    q.add_argument("--seed", type=_int_at_least(0), default=None, help="default 0")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.add_argument("--out", type=_out_dir, required=True)
+    q.set_defaults(func=cmd_train_ssnet)
     q = train_sub.add_parser("export", help="a training run as a small weights file (float16, with provenance)")
-    q.add_argument("run", help="the --out folder of `ssargsim train argnet`")
+    q.add_argument("run", help="the --out folder of `ssargsim train argnet` or `ssargsim train ssnet`")
     q.add_argument("--out", required=True, help="the weights file to write, e.g. assets/weights/argnet.pt")
     q.set_defaults(func=cmd_train_export)
 
@@ -384,6 +459,30 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--threads", type=_int_at_least(1), default=2)
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_eval_argnet)
+    q = eval_sub.add_parser("ssnet", help="mean IoU, recall@0.5 and COCO AP of a segmentation network")
+    q.add_argument("--weights", required=True,
+                   help="a last.pt of `ssargsim train ssnet`, an exported file, or a shipped name: ssnet (= default), "
+                        "maskrcnn")
+    q.add_argument("--data", required=True, help="a folder of `ssargsim data segmentation` (COCO)")
+    q.add_argument("--part", action="append", help="COCO part to score (repeatable; default: all but train)")
+    q.add_argument("--max-images", type=_int_at_least(1), default=None, help="at most this many frames a part")
+    q.add_argument("--overlays", type=_int_at_least(0), default=12, help="overlay PNGs of the first N frames")
+    q.add_argument("--threads", type=_int_at_least(1), default=2)
+    q.add_argument("--out", type=_out_dir, required=True)
+    q.set_defaults(func=cmd_eval_ssnet)
+
+    p = sub.add_parser("segment", help="instance masks of an image (e.g. a RealSense frame) with a segmentation network")
+    p.add_argument("--rgb", required=True, help="colour image (8-bit PNG or JPEG)")
+    p.add_argument("--depth", help="registered depth: 16-bit PNG (units of --depth-scale m) or float32 TIFF (m)")
+    p.add_argument("--depth-scale", type=_positive_float, default=0.001, help="metres a unit of a 16-bit depth PNG")
+    p.add_argument("--weights", default="default",
+                   help="ssnet (= default) or maskrcnn (shipped), or a weights file")
+    p.add_argument("--window", type=_int_at_least(0), nargs=4, metavar=("U0", "V0", "WIDTH", "HEIGHT"),
+                   help="the frame window (px) the network sees (default: the weights' rule)")
+    p.add_argument("--score-threshold", type=float, default=None, help="keep scores >= this (default: the weights')")
+    p.add_argument("--threads", type=_int_at_least(1), default=2)
+    p.add_argument("--out", type=_out_dir, required=True)
+    p.set_defaults(func=cmd_segment)
 
     p = sub.add_parser("planners", help="list registered planners")
     p.set_defaults(func=cmd_planners)

@@ -1,6 +1,8 @@
 """A finished training run as the small weights file the repository ships: `ssargsim train export`.
 
-The file (`ssargsim.perception.grasping.weights`) carries, as metadata, what a model card needs:
+The run's kind is told by its checkpoint: a grasp network (`ssargsim train argnet`, written by
+`ssargsim.perception.grasping.weights`) or a segmentation network (`ssargsim train ssnet`,
+`ssargsim.perception.segmentation.weights`). The file carries, as metadata, what a model card needs:
 the command lines of every piece of the run (`commands.txt`), its validation log (`log.jsonl`),
 its cumulative training time, and the data it learnt from with its data card (`data.json`).
 """
@@ -10,10 +12,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import torch
-
 from ssargsim.errors import InputError, MissingDataError
 from ssargsim.perception.grasping.weights import export_grasp_network, load_grasp_network
+from ssargsim.perception.segmentation.weights import (
+    KINDS as SEGMENTATION_KINDS, export_segmentation_network, load_segmentation_network, read_network_file,
+)
 from ssargsim.provenance import git_commit
 
 
@@ -22,12 +25,20 @@ def export_run(run: Path, out: Path) -> Path:
     run = Path(run)
     checkpoint = run / "last.pt"
     if not checkpoint.is_file():
-        raise MissingDataError(f"{run}: no last.pt; give the --out folder of `ssargsim train argnet`")
-    load_grasp_network(checkpoint)  # a clear error for a file that is no grasp network
-    state = torch.load(checkpoint, map_location="cpu", weights_only=False)
+        raise MissingDataError(f"{run}: no last.pt; give the --out folder of `ssargsim train argnet` or "
+                               "`ssargsim train ssnet`")
+    try:
+        state = read_network_file(checkpoint)
+    except InputError:  # no network file at all: the grasp loader below names the problem, as it did
+        state = {"network": {}}
+    segmentation = state["network"].get("kind") in SEGMENTATION_KINDS
+    load, export = ((load_segmentation_network, export_segmentation_network) if segmentation
+                    else (load_grasp_network, export_grasp_network))
+    load(checkpoint)  # a clear error for a file that is no network of its kind
     config = state.get("config")
     if not isinstance(config, dict):
-        raise InputError(f"{checkpoint} has no training configuration; it was not written by `ssargsim train argnet`")
+        raise InputError(f"{checkpoint} has no training configuration; it was not written by `ssargsim train "
+                         f"{'ssnet' if segmentation else 'argnet'}`")
     log = run / "log.jsonl"
     commands = run / "commands.txt"
     data = run / "data.json"
@@ -39,4 +50,4 @@ def export_run(run: Path, out: Path) -> Path:
         "data": json.loads(data.read_text()) if data.is_file() else None,
         "exported_at_commit": git_commit(),
     }
-    return export_grasp_network(checkpoint, out, metadata)
+    return export(checkpoint, out, metadata)
