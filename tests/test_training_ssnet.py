@@ -132,6 +132,9 @@ def test_a_piece_stops_at_its_time_limit_and_the_same_run_continues(data, tmp_pa
     assert train(data, pieces, tiny_config(steps=4, threads=2), progress=False) == done  # finished: nothing to do
     with pytest.raises(ConfigError, match="another configuration .*seed"):
         train(data, pieces, tiny_config(steps=4, seed=2), progress=False)
+    grown = write_tiny_coco(tmp_path / "grown", {"train": 7, "val": 2})
+    with pytest.raises(ConfigError, match="trained on other data"):
+        train(grown, pieces, tiny_config(steps=4), progress=False)
 
 
 @pytest.mark.parametrize("changes, message", [

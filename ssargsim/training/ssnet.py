@@ -13,8 +13,9 @@ random state (drop path, the RPN's and heads' sampling) is checkpointed. So a re
 the weights of an uninterrupted one. `last.pt` (model, optimiser, step, torch random state, loss
 sums, wall time, and the weights-file records of `ssargsim.perception.segmentation.weights`) is
 written atomically every `checkpoint_every` steps and when a piece ends: a kill loses at most
-that many steps and the same command resumes. Also written: `config.json`, `commands.txt` (each
-piece's command line), `data.json` (the data folder and its card) and `log.jsonl` (a line per
+that many steps and the same command resumes (refused when the configuration or the number of
+frames per part changed). Also written: `config.json`, `commands.txt` (each piece's command
+line), `data.json` (the data folder, its frames per part and card) and `log.jsonl` (a line per
 validation: mean losses since the previous line, rate, seconds a step, and the mean IoU and
 recall@0.5 of `val_images` val frames in network-input px).
 """
@@ -147,20 +148,25 @@ def _run_fields(config: SegTrainConfig) -> dict:
     return {k: v for k, v in json.loads(json.dumps(asdict(config))).items() if k not in RESUMABLE_CHANGES}
 
 
-def _prepare(data: Path, out: Path, config: SegTrainConfig, command: str | None) -> None:
-    """Checks a resumed run's configuration; writes config.json, data.json and the command line."""
-    out.mkdir(parents=True, exist_ok=True)
-    config_path = out / "config.json"
+def _prepare(data: Path, out: Path, config: SegTrainConfig, images: dict[str, int], command: str | None) -> None:
+    """Checks that a resumed run has the same configuration and data (`images`: frames per part);
+    writes config.json, data.json and the command line."""
+    config_path, data_path = out / "config.json", out / "data.json"
     if config_path.exists():
         previous = json.loads(config_path.read_text())
         differ = sorted(k for k, v in _run_fields(config).items() if previous.get(k) != v)
         if differ:
             raise ConfigError(f"{out} holds a training run with another configuration ({', '.join(differ)} "
                               "differ); resume it with the same arguments or use another --out")
+    if data_path.exists() and json.loads(data_path.read_text()).get("images", images) != images:
+        raise ConfigError(f"{out} was trained on other data (there: {json.loads(data_path.read_text())['images']}, "
+                          f"now {images} frames): the frames of a step would change; finish the data before "
+                          "training, or use another --out")
+    out.mkdir(parents=True, exist_ok=True)
     config_path.write_text(json.dumps(asdict(config), indent=1))
     card = data / "dataset.json"
-    (out / "data.json").write_text(json.dumps({"path": str(data.resolve()), "card": json.loads(card.read_text())
-                                               if card.is_file() else None}, indent=1))
+    data_path.write_text(json.dumps({"path": str(data.resolve()), "images": images,
+                                     "card": json.loads(card.read_text()) if card.is_file() else None}, indent=1))
     if command:
         with (out / "commands.txt").open("a") as commands:
             commands.write(command + "\n")
@@ -179,7 +185,7 @@ def train(data: Path, out: Path, config: SegTrainConfig = SegTrainConfig(), prog
         raise MissingDataError(f"{train_set.coco.path} holds no image; make the data with `ssargsim data "
                                "segmentation --objects pool`")
     torch.set_num_threads(config.threads)
-    _prepare(data, out, config, command)
+    _prepare(data, out, config, {"train": len(train_set), "val": len(val_set)}, command)
     torch.manual_seed(config.seed)
     model = build_model(config)
     optimiser = _optimiser(model, config)
