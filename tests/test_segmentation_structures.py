@@ -99,3 +99,11 @@ def test_instances_check_their_lengths():
 
 def test_the_existing_exports_remain():
     assert GraspRectangles.empty().centers.shape == (0, 2)
+
+
+def test_no_masks_have_no_area():
+    import numpy as np
+
+    from ssargsim.perception.structures import BitMasks
+
+    assert BitMasks(np.zeros((0, 4, 5), bool)).area().shape == (0,)

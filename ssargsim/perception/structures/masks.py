@@ -48,7 +48,7 @@ class BitMasks:
 
     def area(self) -> np.ndarray:
         """(N,) pixels per mask."""
-        return self.masks.reshape(len(self), -1).sum(axis=1)
+        return self.masks.sum(axis=(1, 2))
 
     def iou(self, other: BitMasks) -> np.ndarray:
         """(N, M) intersection over union (pixel counts) with `other`'s M masks of the same image
