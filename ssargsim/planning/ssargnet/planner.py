@@ -1,8 +1,13 @@
 """The cascade as benchmark planners: the masks' source and the ablations, each a registered name.
 
+  ss-argnet                SS-Net masks, ARG-Net, the collision-free strategy, 7-DoF grasps
+  ss-argnet-no-cf          the same without the strategy: the global quality maximum over all
+                           targets (the paper's ablation, Sec. V-D)
+  ss-argnet-4dof           top-down grasps only (no normal alignment)
+  ss-argnet-fixed-width    the gripper fully open instead of the predicted width
   ss-argnet-oracle-masks   ground-truth masks instead of SS-Net (privileged: the segmentation
-                           stage's ceiling), ARG-Net, the collision-free strategy, 7-DoF.
-The shipped ARG-Net weights are used unless a planner is built with others. torch is imported
+                           stage's ceiling)
+The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
 
@@ -15,7 +20,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from ssargsim.grasp import Grasp
-from ssargsim.planning.config import CascadeConfig
+from ssargsim.planning.config import CascadeConfig, PoseConfig
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Observation, Privilege
 from ssargsim.planning.registry import register_planner
@@ -40,6 +45,18 @@ class GroundTruthSegmenter:
         truth = observation.ground_truth
         return np.stack([truth.segmentation == k for k in truth.object_ids]) if truth.object_ids else \
             np.zeros((0, *observation.depth.shape), bool)
+
+
+class SSNetSegmenter:
+    """SS-Net's masks of an observation (RGB, plus the robust depth for an RGB-D network)."""
+
+    def __init__(self, weights: str | Path = "ssnet") -> None:
+        from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
+
+        self.network = load_segmentation_network(resolve_segmentation_weights(str(weights)))
+
+    def masks(self, observation: Observation) -> np.ndarray:
+        return self.network.segment(observation.rgb, observation.depth).masks.masks
 
 
 def observation_frame(observation: Observation) -> "Frame":
@@ -75,6 +92,23 @@ class CascadePlanner:
         segmentation_s = time.perf_counter() - start
         return plan_cascade(observation_frame(observation), masks, self.network, self.config, self._tip_depth,
                             segmentation_s)
+
+
+def _ss_argnet(config: CascadeConfig) -> type[CascadePlanner]:
+    """A cascade planner class on SS-Net's masks with `config` as its default configuration."""
+
+    class SSARGNet(CascadePlanner):
+        def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
+                     grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = "ssnet") -> None:
+            super().__init__(SSNetSegmenter(segmentation_weights), context, config, grasp_weights)
+
+    return SSARGNet
+
+
+SSARGNetPlanner = register_planner("ss-argnet")(_ss_argnet(CascadeConfig()))
+NoCollisionFreePlanner = register_planner("ss-argnet-no-cf")(_ss_argnet(CascadeConfig(collision_free=False)))
+TopDownPlanner = register_planner("ss-argnet-4dof")(_ss_argnet(CascadeConfig(pose=PoseConfig(align_normal=False))))
+FixedWidthPlanner = register_planner("ss-argnet-fixed-width")(_ss_argnet(CascadeConfig(fixed_width=True)))
 
 
 @register_planner("ss-argnet-oracle-masks")
