@@ -81,3 +81,12 @@ def test_bad_centres_and_configs_are_refused():
         grasp_pose([100.0, 80.0], 0.0, 40.0, hole, K, T_BASE_CAMERA)
     with pytest.raises(ConfigError, match="max_tilt"):
         PoseConfig(max_tilt=2.0)
+
+
+def test_without_a_table_the_tcp_is_not_lifted():
+    grasp = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, PoseConfig(table_height=None),
+                       tip_depth=0.02)
+    assert grasp.position[2] == pytest.approx(0.01 - 0.025)
+    raised = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, PoseConfig(table_height=-0.01),
+                        tip_depth=0.02)
+    assert raised.position[2] == pytest.approx(-0.01 + 0.002 + 0.02)

@@ -87,9 +87,14 @@ class PoseConfig:
     grasp_depth: float = 0.025
     """How far the TCP goes beyond the grasp point along the approach (m)."""
     table_clearance: float = 0.002
-    """Fingertips stay this far above the table (z = 0)."""
+    """Fingertips stay this far above the table."""
+    table_height: float | None = 0.0
+    """The table top's z in the base frame (m; the cell's is 0); None: no table is known (a frame
+    planned in the camera's frame), the fingertips are not kept off one."""
 
     def __post_init__(self) -> None:
+        if self.table_height is not None and not isinstance(self.table_height, (int, float)):
+            raise ConfigError(f"PoseConfig.table_height = {self.table_height!r}; give metres or None")
         if not isinstance(self.align_normal, bool):
             raise ConfigError(f"PoseConfig.align_normal = {self.align_normal!r}; it must be True or False")
         for name in ("normal_window", "depth_window"):

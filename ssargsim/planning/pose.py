@@ -12,7 +12,7 @@ An image grasp is a rectangle's centre (u, v) in frame pixels, its closing angle
   * axis-angle through Rodrigues (Eq. 15, `Grasp.from_pose`), the width in metres from the
     opening's two ends back-projected at the centre's depth.
 The TCP goes `grasp_depth` into the object along the approach, and no deeper than keeps the
-fingertips `table_clearance` above the table (z = 0 in the base frame).
+fingertips `table_clearance` above the table (`table_height`, z = 0 in the cell's base frame).
 """
 
 from __future__ import annotations
@@ -98,9 +98,11 @@ def grasp_pose(
     rotation = gripper_rotation(approach, end_a - end_b)
     width = float(np.clip(np.linalg.norm(end_a - end_b), 0.0, GRIPPER_MAX_WIDTH))
     tcp = centre + approach * config.grasp_depth
-    lowest = tcp[2] + approach[2] * tip_depth - abs(rotation[2, 0]) * width / 2.0
-    if lowest < config.table_clearance:  # back off along the approach until the tips clear the table
-        tcp = tcp - approach * (config.table_clearance - lowest) / max(1e-3, -approach[2])
+    if config.table_height is not None:
+        lowest = tcp[2] + approach[2] * tip_depth - abs(rotation[2, 0]) * width / 2.0
+        floor = config.table_height + config.table_clearance
+        if lowest < floor:  # back off along the approach until the tips clear the table
+            tcp = tcp - approach * (floor - lowest) / max(1e-3, -approach[2])
     return Grasp.from_pose(tcp, rotation, width, quality=float(quality), target=target,  # Eq. 15
                            info={"surface_point": [float(c) for c in centre], "centre_uv": [float(c) for c in centre_uv],
                                  "angle_image": float(angle)})
