@@ -250,6 +250,27 @@ def cmd_segment(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_plan(args: argparse.Namespace) -> int:
+    """The cascade on a recorded RGB-D frame (ssargsim.bench.frame_plan)."""
+    import torch
+
+    from ssargsim.bench.frame_plan import plan_frame
+    from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
+    from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
+
+    segmenter = load_segmentation_network(resolve_segmentation_weights(args.segmentation_weights))
+    network = load_grasp_network(resolve_weights(args.grasp_weights))
+    torch.set_num_threads(args.threads)
+    record = plan_frame(segmenter, network, Path(args.rgb), Path(args.depth), Path(args.intrinsics), args.out,
+                        args.camera_pose and Path(args.camera_pose), args.table_height,
+                        args.workspace_mask and Path(args.workspace_mask), args.depth_scale)
+    best = record["grasps"][0]["vector"] if record["grasps"] else None
+    print(f"{args.rgb}: {record['segmentation']['instances']} masks, {len(record['grasps'])} grasps; best "
+          f"(x, y, z, Rx, Ry, Rz, w) = {None if best is None else [round(v, 4) for v in best]} in the "
+          f"{record['frame']} frame; {args.out}/grasps.json, masks.png, grasps.png")
+    return 0
+
+
 def cmd_planners(args: argparse.Namespace) -> int:
     from ssargsim.planning.registry import available_planners
 
@@ -483,6 +504,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=_int_at_least(1), default=2)
     p.add_argument("--out", type=_out_dir, required=True)
     p.set_defaults(func=cmd_segment)
+
+    p = sub.add_parser("plan", help="the SS-ARGNet cascade on a recorded RGB-D frame: ranked 7-DoF grasps")
+    p.add_argument("--rgb", required=True, help="colour image (PNG/JPEG)")
+    p.add_argument("--depth", required=True, help="registered depth: 16-bit PNG (units of --depth-scale) or float TIFF (m)")
+    p.add_argument("--intrinsics", required=True, help="JSON {K} or {fx, fy, cx, cy}, .npy, .txt or GraspNet meta.mat")
+    p.add_argument("--camera-pose", help="T_base_camera: JSON {T}, .npy or .txt (default: grasps in the camera frame)")
+    p.add_argument("--table-height", type=float, help="z of the table top in the base frame (m; needs --camera-pose)")
+    p.add_argument("--workspace-mask", help="image whose non-zero pixels bound the network's view")
+    p.add_argument("--depth-scale", type=_positive_float, help="m per depth unit (default: from the .mat, else 0.001)")
+    p.add_argument("--segmentation-weights", default="ssnet")
+    p.add_argument("--grasp-weights", default="argnet")
+    p.add_argument("--threads", type=_int_at_least(1), default=2)
+    p.add_argument("--out", type=_out_dir, required=True)
+    p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("planners", help="list registered planners")
     p.set_defaults(func=cmd_planners)

@@ -48,12 +48,17 @@ class Frame:
     workspace_center: tuple[float, float] | None = None
     workspace_half_extents: tuple[float, float] | None = None
     """The pile region (base frame, m): the view is the square around it; None: the centred
-    square of the frame."""
+    square of the frame (unless `view` is given)."""
+    view: SquareView | None = None
+    """The network's view, if chosen in the image (e.g. around a workspace mask)."""
 
 
 def frame_view(frame: Frame, size: int) -> SquareView:
-    """The network's square view of a frame: around the workspace if known, else the centred square."""
+    """The network's square view of a frame: `frame.view` if set, the square around the workspace
+    if known, else the centred square."""
     h, w = frame.depth.shape
+    if frame.view is not None:
+        return SquareView(frame.view.u0, frame.view.v0, frame.view.side, size)
     if frame.workspace_center is not None and frame.workspace_half_extents is not None:
         return workspace_view(frame.K, frame.T_base_camera, (w, h), frame.workspace_center,
                               frame.workspace_half_extents, size=size)
@@ -104,7 +109,8 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
                 continue  # no depth under the peak: the next peak
             if opening is not None:
                 grasp = Grasp(grasp.position, grasp.rotvec, opening, grasp.quality, None, grasp.info)
-            grasp.info.update({"mask_index": int(target - 1), "height_m": heights[target]})
+            grasp.info.update({"mask_index": int(target - 1), "height_m": heights[target],
+                               "opening_px": float(width) * view.scale})
             found.append(grasp)
         timing["pose"] += time.perf_counter() - clock
         if found:

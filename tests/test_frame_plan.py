@@ -1,0 +1,71 @@
+"""`ssargsim plan`'s frame files and the cascade on a recorded frame (stub networks, no weights)."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from ssargsim.bench.frame_plan import LOOKING_DOWN, mask_view, plan_frame, read_intrinsics, read_pose
+from ssargsim.errors import InputError, MissingDataError
+from ssargsim.perception.grasping import ArgNetConfig
+from ssargsim.perception.grasping.weights import GraspNetwork
+from ssargsim.perception.structures import BitMasks, Boxes, Instances
+from test_cascade import _NearestNet
+
+
+class _BoxSegmenter:
+    """One mask: the pixels nearer than 0.45 m."""
+
+    kind, path = "ssnet", None
+
+    def segment(self, rgb, depth):
+        mask = (depth > 0) & (depth < 0.45)
+        v, u = np.nonzero(mask)
+        return Instances(BitMasks(mask[None]), Boxes(np.array([[u.min(), v.min(), u.max() + 1, v.max() + 1]], float)),
+                         np.array([0.9]))
+
+
+def _files(tmp_path):
+    depth_mm = np.full((120, 160), 500, np.uint16)
+    depth_mm[40:80, 60:100] = 420
+    rgb = np.zeros((120, 160, 3), np.uint8)
+    cv2.imwrite(str(tmp_path / "depth.png"), depth_mm)
+    cv2.imwrite(str(tmp_path / "rgb.png"), rgb)
+    (tmp_path / "K.json").write_text(json.dumps({"fx": 400.0, "fy": 400.0, "cx": 80.0, "cy": 60.0}))
+    return tmp_path / "rgb.png", tmp_path / "depth.png", tmp_path / "K.json"
+
+
+def test_a_recorded_frame_gives_ranked_grasps_and_pictures(tmp_path):
+    rgb, depth, intrinsics = _files(tmp_path)
+    network = GraspNetwork(_NearestNet(), ArgNetConfig(), 64, "stereo", 0, 0)
+    record = plan_frame(_BoxSegmenter(), network, rgb, depth, intrinsics, tmp_path / "out")
+    assert record["frame"].startswith("camera") and record["T_base_camera"] == LOOKING_DOWN.tolist()
+    best = record["grasps"][0]
+    u, v = best["centre_uv"]
+    assert 60 <= u < 100 and 40 <= v < 80  # on the box
+    # Without a pose the frame's z points back at the camera: the box top is 0.42 m away, at z = -0.42.
+    assert best["position"][2] == pytest.approx(-0.42 - 0.025, abs=1e-6)
+    assert (tmp_path / "out" / "grasps.png").is_file() and (tmp_path / "out" / "masks.png").is_file()
+    assert json.loads((tmp_path / "out" / "grasps.json").read_text())["grasps"][0] == best
+
+
+def test_frame_files_are_checked(tmp_path):
+    (tmp_path / "K.txt").write_text("1 0 0\n0 1 0\n")
+    with pytest.raises(InputError, match="3x3"):
+        read_intrinsics(tmp_path / "K.txt")
+    with pytest.raises(MissingDataError, match="no such file"):
+        read_intrinsics(tmp_path / "nowhere.json")
+    (tmp_path / "T.json").write_text(json.dumps({"T": (2 * np.eye(4)).tolist()}))
+    with pytest.raises(InputError, match="rigid"):
+        read_pose(tmp_path / "T.json")
+    mask = np.zeros((120, 160), np.uint8)
+    mask[10:30, 40:100] = 255
+    cv2.imwrite(str(tmp_path / "mask.png"), mask)
+    view = mask_view(tmp_path / "mask.png", (120, 160), 64)
+    assert (view.u0, view.v0, view.side) == (40, 0, 60)
+    rgb, depth, intrinsics = _files(tmp_path)
+    network = GraspNetwork(_NearestNet(), ArgNetConfig(), 64, "stereo", 0, 0)
+    with pytest.raises(InputError, match="needs --camera-pose"):
+        plan_frame(_BoxSegmenter(), network, rgb, depth, intrinsics, tmp_path / "out", table_height=0.0)
+    assert not (tmp_path / "out").exists()
