@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import torch
-from torch.nn import functional
 
 from ssargsim.errors import InputError
 from ssargsim.perception.grasping.config import DecodeConfig
@@ -85,8 +84,11 @@ def _peaks(quality: np.ndarray, config: DecodeConfig, mask: np.ndarray | None) -
     """Rows and columns (int64) of the accepted peaks, best first."""
     candidate = quality if mask is None else np.where(mask, quality, -np.inf).astype(np.float32)
     radius = config.min_distance
-    tensor = torch.from_numpy(np.ascontiguousarray(candidate))[None, None]
-    local_max = functional.max_pool2d(tensor, 2 * radius + 1, stride=1, padding=radius)[0, 0].numpy()
+    # The maximum over the (2 radius + 1)^2 square: OpenCV's dilation is separable (a 41 x 41
+    # max-pool costs 20x more here); outside the image counts as -inf.
+    square = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    local_max = cv2.dilate(np.ascontiguousarray(candidate, dtype=np.float32), square,
+                           borderType=cv2.BORDER_CONSTANT, borderValue=-np.inf)
     is_peak = (candidate == local_max) & (candidate >= config.threshold) & np.isfinite(candidate)
     rows, cols = np.nonzero(is_peak)
     order = np.argsort(-candidate[rows, cols], kind="stable")
