@@ -50,6 +50,7 @@ def test_the_quick_table3_runs_every_group_and_writes_the_three_files(tiny_file,
     assert "PRIVILEGED" in text and "92.8 %" in text  # the oracle is marked; the paper's value beside ours
     assert (out / "table3.csv").read_text().count("\n") == 1 + len(rows)
     assert (out / "runs" / "oracle-geometric" / "rounds.jsonl").is_file()
+    assert (out / "table3.png").stat().st_size > 10_000
 
 
 def _round(scenario: str, index: int, successes: int, attempts: int) -> RoundRecord:

@@ -6,7 +6,8 @@ Each report runs (or resumes) ordinary run folders, one per planner, under its -
   paper  the paper's protocol: nine rounds per group at 8/10/12 objects (3/4/5 adversarial).
 `seed_offset` k shifts every group's base seed by k: new scenes, never tuned on (offset 0 is
 the seeds the project was tuned on). Tables are written as Markdown, CSV and JSON beside the
-run folders; the paper's values stand beside ours and are never used to compute ours.
+run folders, with a bar chart of C_R and its intervals (PNG); the paper's values stand beside
+ours and are never used to compute ours.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 
 from ssargsim import seeding
 from ssargsim.bench.config import HarnessConfig
+from ssargsim.bench.figures import completion_bars
 from ssargsim.bench.harness import RunFolder, run_benchmark
 from ssargsim.bench.metrics import OVERALL
 from ssargsim.bench.records import RoundRecord
@@ -177,6 +179,8 @@ def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0,
     (out / "table3.csv").write_text(_csv([_csv_row(g, s, planner=planner) for g, s in rows.items()]))
     (out / "table3.json").write_text(json.dumps(rows | {"_provenance": _provenance(chosen, seed_offset, [planner])},
                                                 indent=1))
+    completion_bars({planner: rows}, out / "table3.png", f"Table III, {planner} ({chosen.name} profile)",
+                    {g: v[4] for g, v in PAPER_TABLE3.items()})
     return rows
 
 
@@ -209,6 +213,7 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
                                           for g, s in rows.items()]))
     (out / "table4.json").write_text(json.dumps(results | {"_provenance": _provenance(chosen, seed_offset, planners)},
                                                 indent=1))
+    completion_bars(results, out / "table4.png", f"Table IV groups ({chosen.name} profile)")
     return results
 
 
@@ -258,4 +263,6 @@ def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, w
     out = Path(out)
     (out / "collision_ablation.md").write_text(text)
     (out / "collision_ablation.json").write_text(json.dumps(result, indent=1))
+    completion_bars({p: result["by_planner"][p] for p in planners}, out / "collision_ablation.png",
+                    f"Collision-free strategy ablation ({chosen.name} profile)")
     return result
