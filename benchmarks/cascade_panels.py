@@ -4,7 +4,7 @@ For round 0 of each group (scenes/table3.toml, the smallest object count) the ce
 captured, the planner's segmenter gives the masks, and one planning cycle runs. The panel shows,
 in the network's 240 x 240 view: the RGB, the masks, the chosen target's single-target depth
 (Algorithm 1), its quality map, the grasp drawn on the RGB; and, from the overview camera, the
-gripper closing on the target when the executor runs that grasp (the "3-D" view). Written as
+gripper closing on the target when the executor runs that grasp (the "3-D" view, a close-up). Written as
 `<out>/<group>.png`.
 
     MUJOCO_GL=egl python benchmarks/cascade_panels.py --planner ss-argnet-oracle-masks --out benchmarks/results/panels
@@ -79,7 +79,7 @@ def panel(group: str, planner_name: str, library: ObjectLibrary, out: Path) -> P
 
         def callback(data, phase=None):
             if phase == "grasp":
-                frames["grasp"] = renderer.render(data)
+                frames["grasp"] = renderer.render(data, focus=np.asarray(best.position))
 
         result = executor.execute(best, resolve_target(best, capture, set(range(1, len(scene.objects) + 1))), callback)
         renderer.close()
