@@ -110,3 +110,26 @@ def test_the_grconvnet_rival_grasps_the_whole_scene_top_down_by_quality():
     for grasp in grasps:
         np.testing.assert_allclose(grasp.approach, [0.0, 0.0, -1.0], atol=1e-9)
     assert "response" in grasps[0].info["timing"]
+
+
+def test_ss_argnet_plans_a_cycle_on_ss_net_masks(tmp_path):
+    """SS-Net (tiny, random) segments the observation; the cascade plans on whatever it finds."""
+    import torch as _torch
+
+    from segmentation_data import TINY_DETECTOR, TINY_SWIN
+    from ssargsim.perception.segmentation import SSNetConfig
+    from ssargsim.perception.segmentation.meta_arch import build_ssnet
+    from ssargsim.perception.segmentation.weights import network_record
+    from ssargsim.planning.observation import Observation
+    from ssargsim.planning.registry import planner_factory
+
+    config = SSNetConfig(swin=TINY_SWIN, detector=TINY_DETECTOR)
+    _torch.manual_seed(0)
+    path = tmp_path / "ssnet.pt"
+    _torch.save(network_record(config, 1.0, (200, 160)) | {"model": build_ssnet(config).state_dict(), "step": 0}, path)
+    frame, _ = _frame()
+    observation = Observation(frame.rgb, frame.depth, K, T_BASE_CAMERA, (0.0, 0.0), (0.1, 0.08))
+    planner = planner_factory("ss-argnet")(segmentation_weights=path, network=_network())
+    assert planner.segmenter.masks(observation).shape[1:] == frame.depth.shape
+    grasps = planner.plan(observation)
+    assert isinstance(grasps, list) and all(g.info["timing"]["segmentation"] > 0 for g in grasps)

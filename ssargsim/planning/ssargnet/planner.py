@@ -99,8 +99,9 @@ def _ss_argnet(config: CascadeConfig) -> type[CascadePlanner]:
 
     class SSARGNet(CascadePlanner):
         def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
-                     grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = "ssnet") -> None:
-            super().__init__(SSNetSegmenter(segmentation_weights), context, config, grasp_weights)
+                     grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = "ssnet",
+                     network: "GraspNetwork | None" = None) -> None:
+            super().__init__(SSNetSegmenter(segmentation_weights), context, config, grasp_weights, network)
 
     return SSARGNet
 
