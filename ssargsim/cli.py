@@ -191,7 +191,7 @@ def cmd_train_ssnet(args: argparse.Namespace) -> int:
 
 
 def cmd_train_export(args: argparse.Namespace) -> int:
-    """The shipped form of a training run (float16 weights, its commands, log and data card)."""
+    """The shipped form of a training run (weights without the optimiser, its commands, log and data card)."""
     from ssargsim.training.export import export_run
 
     out = export_run(Path(args.run), Path(args.out))
@@ -464,7 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_train_ssnet)
-    q = train_sub.add_parser("export", help="a training run as a small weights file (float16, with provenance)")
+    q = train_sub.add_parser("export", help="a training run as a small weights file (no optimiser; segmentation in float16; with provenance)")
     q.add_argument("run", help="the --out folder of `ssargsim train argnet` or `ssargsim train ssnet`")
     q.add_argument("--out", required=True, help="the weights file to write, e.g. assets/weights/argnet.pt")
     q.set_defaults(func=cmd_train_export)

@@ -25,6 +25,7 @@ from ssargsim.training.argnet import resized_grasps, train
 from ssargsim.training.config import TrainConfig
 from ssargsim.perception.grasping import ArgNetConfig
 from ssargsim.perception.grasping import weights
+from ssargsim.perception import weights_file
 from ssargsim.perception.grasping.weights import GraspNetwork, export_grasp_network, load_grasp_network
 from ssargsim.training.evaluation import EvalConfig, evaluate_folder, original_grasps
 from cli_checks import cli_fails
@@ -155,7 +156,7 @@ def test_rectangles_map_back_to_the_original_image():
 
 
 def test_missing_shipped_weights_say_what_to_do(trained, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(weights, "weights_dir", lambda: tmp_path / "assets")
+    monkeypatch.setattr(weights_file, "weights_dir", lambda: tmp_path / "assets")
     out = tmp_path / "eval"
     line = _fails(["eval", "argnet", "--weights", "default", "--data", str(trained[0]), "--out", str(out)], capsys)
     assert "shipped argnet weights are missing" in line and "--weights" in line
@@ -175,21 +176,21 @@ def test_train_export_ships_the_run_with_its_provenance(trained, tmp_path, capsy
     assert "no last.pt" in _fails(["train", "export", str(tmp_path), "--out", str(tmp_path / "x.pt")], capsys)
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "last.pt").write_text("not a checkpoint")
-    assert "not a grasp-network file" in _fails(["train", "export", str(tmp_path / "junk"), "--out",
+    assert "not a network weights file" in _fails(["train", "export", str(tmp_path / "junk"), "--out",
                                                  str(tmp_path / "x.pt")], capsys)
     assert not (tmp_path / "x.pt").exists()
 
 
-def test_exported_weights_are_half_the_size_and_predict_alike(trained, tmp_path):
+def test_exported_weights_are_small_and_predict_the_same(trained, tmp_path):
     shipped = export_grasp_network(trained[1], tmp_path / "argnet.pt", {"note": "test"})
-    assert shipped.stat().st_size < 0.6 * trained[1].stat().st_size  # no optimiser, float16
+    assert shipped.stat().st_size < 0.6 * trained[1].stat().st_size  # no optimiser state
     full, small = load_grasp_network(trained[1]), load_grasp_network(shipped)
     assert small.metadata == {"note": "test"} and small.training == full.training and small.step == full.step
     depth = np.full((96, 96), 0.5, np.float32)
     depth[30:60, 40:50] = 0.45
     a, b = full.maps(depth), small.maps(depth)
     for x, y in zip(a, b):
-        np.testing.assert_allclose(x.numpy(), y.numpy(), atol=2e-2)
+        np.testing.assert_array_equal(x.numpy(), y.numpy())
 
 
 def test_bad_data_or_weights_fail_in_one_line_and_write_nothing(trained, tmp_path, capsys):
@@ -200,7 +201,7 @@ def test_bad_data_or_weights_fail_in_one_line_and_write_nothing(trained, tmp_pat
     assert "no Jacquard-format" in _fails(["eval", "argnet", "--weights", str(trained[1]), "--data",
                                            str(tmp_path / "empty"), "--out", str(out)], capsys)
     (tmp_path / "junk.pt").write_text("not a checkpoint")
-    assert "not a grasp-network file" in _fails(["eval", "argnet", "--weights", str(tmp_path / "junk.pt"),
+    assert "not a network weights file" in _fails(["eval", "argnet", "--weights", str(tmp_path / "junk.pt"),
                                                        "--data", str(trained[0]), "--out", str(out)], capsys)
     assert not out.exists()
     with pytest.raises(ConfigError):

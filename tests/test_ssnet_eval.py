@@ -17,6 +17,7 @@ from ssargsim.datasets.coco import CocoSegmentation
 from ssargsim.errors import ConfigError, InputError, MissingDataError
 from ssargsim.perception.segmentation import SSNetConfig
 from ssargsim.perception.segmentation import weights
+from ssargsim.perception import weights_file
 from ssargsim.perception.segmentation.weights import (
     config_from_dict, export_segmentation_network, load_segmentation_network, resolve_segmentation_weights,
 )
@@ -170,7 +171,7 @@ def test_bad_weights_and_data_fail_in_one_line_and_write_nothing(trained, tmp_pa
                       "--out", str(out)], capsys)
     assert "no such folder" in line
     assert "no COCO part ['nope']" in cli_fails([*base, "--weights", str(run / "last.pt"), "--part", "nope"], capsys)
-    monkeypatch.setattr(weights, "weights_dir", lambda: tmp_path / "no_weights")
+    monkeypatch.setattr(weights_file, "weights_dir", lambda: tmp_path / "no_weights")
     line = cli_fails([*base, "--weights", "default"], capsys)
     assert "shipped ssnet weights are missing" in line and "--weights" in line
     rgb, _ = _write_frame_files(tmp_path / "frame")
@@ -181,7 +182,7 @@ def test_bad_weights_and_data_fail_in_one_line_and_write_nothing(trained, tmp_pa
 
 
 def test_shipped_names_resolve_under_the_weights_folder(tmp_path, monkeypatch):
-    monkeypatch.setattr(weights, "weights_dir", lambda: tmp_path)
+    monkeypatch.setattr(weights_file, "weights_dir", lambda: tmp_path)
     (tmp_path / "ssnet.pt").write_bytes(b"")
     assert resolve_segmentation_weights("default") == resolve_segmentation_weights("ssnet") == tmp_path / "ssnet.pt"
     assert resolve_segmentation_weights("runs/last.pt") == Path("runs/last.pt")

@@ -6,6 +6,13 @@ Targets are the rectangles drawn as maps (`ssargsim.perception.grasping.targets`
 Eq. 8. Training is seeded; a checkpoint (`last.pt`: model, optimiser, step, random states) is
 written atomically every `checkpoint_every` steps, so a kill loses at most that many steps and
 the same command resumes. `log.jsonl` records every validation.
+
+Batch-norm recalibration: before each validation, and in the final weights, the BatchNorm running
+averages are replaced by the statistics of `BN_BATCHES` seeded batches of unaugmented training
+images under the current weights (`torch.optim.swa_utils.update_bn`). At high learning rates the
+running averages lag behind the weights: without this the Baseline's validation accuracy swung
+between 77 % and 2 % at one and the same weights. It changes no weight (a training-mode forward
+ignores the running averages), only what inference uses.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import torch
 from torch import nn
+from torch.optim.swa_utils import update_bn
 from tqdm import tqdm
 
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
@@ -109,6 +117,19 @@ def evaluate(model: nn.Module, dataset: JacquardImages, decode: DecodeConfig = D
     return jacquard_accuracy(predictions, truths), verdicts
 
 
+BN_BATCHES = 32
+"""Batches whose statistics recalibrate the batch norms."""
+
+
+def recalibrate_batch_norm(model: nn.Module, dataset: JacquardImages, batch_size: int, seed: int, step: int) -> None:
+    """Replaces every BatchNorm's running mean and variance by the statistics of BN_BATCHES seeded
+    batches of `dataset` (seeded by (seed, step): deterministic, and no draw from the training data)."""
+    rng = np.random.default_rng([seed, step, 1])
+    batches = [torch.stack([dataset[int(i)][0] for i in rng.choice(len(dataset), size=batch_size)])
+               .contiguous(memory_format=torch.channels_last) for _ in range(BN_BATCHES)]
+    update_bn(batches, model)
+
+
 def _save(path: Path, state: dict) -> None:
     tmp = path.with_suffix(".tmp")
     torch.save(state, tmp)
@@ -125,6 +146,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     decode = DecodeConfig()
     train_set = JacquardImages(data / "train", config.size, config.depth, config.augment, decode.width_scale, config.seed)
     val_set = JacquardImages(data / "val", config.size, config.depth, False, decode.width_scale, config.seed)
+    bn_set = JacquardImages(data / "train", config.size, config.depth, False, decode.width_scale, config.seed)
     out.mkdir(parents=True, exist_ok=True)
     config_path = out / "config.json"
     if config_path.exists() and json.loads(config_path.read_text()) != asdict(config):
@@ -141,13 +163,14 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     model = build_network(config.network()).to(memory_format=torch.channels_last)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
     loss_config = LossConfig(positive_weight=config.positive_weight)
-    step, checkpoint, previous = 0, out / "last.pt", 0.0
+    step, checkpoint, previous, finished_before = 0, out / "last.pt", 0.0, False
     if checkpoint.exists():
         state = torch.load(checkpoint, weights_only=False)
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         step = state["step"]
         previous = float(state.get("elapsed_s", 0.0))
+        finished_before = step == config.steps and bool(state.get("bn_recalibrated"))
         torch.set_rng_state(state["torch_rng"])
         train_set.rng = state["data_rng"]
     loader_rng = np.random.default_rng([config.seed, step])
@@ -177,6 +200,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
         bar.update(1)
         bar.set_postfix(loss=f"{loss.total.item():.4f}", val=entry.get("val_accuracy"))
         if step % config.validate_every == 0 or step == config.steps:
+            recalibrate_batch_norm(model, bn_set, config.batch_size, config.seed, step)
             accuracy, _ = evaluate(model, val_set, decode)
             entry = {"step": step, "loss": loss.total.item(), "val_accuracy": accuracy,
                      "elapsed_s": previous + time.monotonic() - start}
@@ -186,10 +210,11 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
             _save(checkpoint, state())
             loader_rng = np.random.default_rng([config.seed, step])
     bar.close()
-    if entry.get("step") != step:  # the piece ended on its time limit: validate where it stopped
+    if entry.get("step") != step and not finished_before:  # validate where this piece stopped
+        recalibrate_batch_norm(model, bn_set, config.batch_size, config.seed, step)
         accuracy, _ = evaluate(model, val_set, decode)
         entry = {"step": step, "loss": None, "val_accuracy": accuracy, "elapsed_s": previous + time.monotonic() - start}
         with (out / "log.jsonl").open("a") as log:
             log.write(json.dumps(entry) + "\n")
-    _save(checkpoint, state())
+    _save(checkpoint, state() | {"bn_recalibrated": True})
     return entry | {"step": step}

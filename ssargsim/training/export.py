@@ -15,8 +15,9 @@ from pathlib import Path
 from ssargsim.errors import InputError, MissingDataError
 from ssargsim.perception.grasping.weights import export_grasp_network, load_grasp_network
 from ssargsim.perception.segmentation.weights import (
-    KINDS as SEGMENTATION_KINDS, export_segmentation_network, load_segmentation_network, read_network_file,
+    KINDS as SEGMENTATION_KINDS, export_segmentation_network, load_segmentation_network,
 )
+from ssargsim.perception.weights_file import read_network_file
 from ssargsim.provenance import git_commit
 
 

@@ -3,14 +3,11 @@
 A file (torch.save) holds `network` (`kind`: argnet or grconvnet, `config`: the network's config
 fields), `size` (input side, px), `depth` (the depth it learnt from: stereo or perfect), `model`
 (the state dict) and anything else its writer adds (a training run's optimiser and `config`).
-`export_grasp_network` writes the small shipped form: the state dict in float16 (half the bytes;
-it loads into a float32 model) plus the training configuration and metadata.
+`export_grasp_network` writes the small shipped form (`ssargsim.perception.weights_file`).
 """
 
 from __future__ import annotations
 
-import os
-import pickle
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -18,34 +15,22 @@ import numpy as np
 import torch
 from torch import nn
 
-from ssargsim.errors import InputError, MissingDataError
-from ssargsim.paths import ASSETS_DIR
+from ssargsim.errors import InputError
 from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
 from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.networks import build_network, count_parameters
+from ssargsim.perception.weights_file import read_network_file, resolve_shipped, write_shipped
 
 _KINDS = {"argnet": ArgNetConfig, "grconvnet": GRConvNetConfig}
 SHIPPED = ("argnet", "baseline", "grconvnet")
 """The networks shipped in assets/weights/ (`<name>.pt`, each with a model card `<name>.md`)."""
 
 
-def weights_dir() -> Path:
-    """The folder of the shipped weights."""
-    return ASSETS_DIR / "weights"
-
-
 def resolve_weights(text: str) -> Path:
     """The file of `--weights`: a shipped name (argnet, baseline, grconvnet; `default` is argnet)
     or a path."""
-    name = "argnet" if text == "default" else text
-    if name not in SHIPPED:
-        return Path(text)
-    path = weights_dir() / f"{name}.pt"
-    if not path.is_file():
-        raise MissingDataError(f"the shipped {name} weights are missing ({path}); restore them from the repository "
-                               "or pass --weights <run>/last.pt from `ssargsim train argnet`")
-    return path
+    return resolve_shipped(text, SHIPPED, "argnet", "ssargsim train argnet")
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,24 +76,10 @@ def network_record(config: ArgNetConfig | GRConvNetConfig, size: int, depth: str
     return {"network": {"kind": kind, "config": asdict(config)}, "size": int(size), "depth": depth}
 
 
-def _read(path: Path) -> dict:
-    if not path.is_file():
-        raise MissingDataError(f"{path}: no such weights file; give a last.pt of `ssargsim train argnet` or a "
-                               "file under assets/weights/")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-    except (OSError, EOFError, pickle.UnpicklingError, RuntimeError) as error:
-        raise InputError(f"{path} is not a grasp-network file ({type(error).__name__}: "
-                         f"{str(error).splitlines()[0]})") from None
-    if not isinstance(state, dict) or "network" not in state or "model" not in state:
-        raise InputError(f"{path} is not a grasp-network file (no 'network' and 'model' entries)")
-    return state
-
-
 def load_grasp_network(path: Path | str) -> GraspNetwork:
     """The network of a weights file (a training checkpoint or an exported file)."""
     path = Path(path)
-    state = _read(path)
+    state = read_network_file(path)
     try:
         network = state["network"]
         config = _KINDS[network["kind"]](**network["config"])
@@ -124,16 +95,7 @@ def load_grasp_network(path: Path | str) -> GraspNetwork:
 
 
 def export_grasp_network(checkpoint: Path | str, out: Path | str, metadata: dict | None = None) -> Path:
-    """Writes the shipped form of a checkpoint to `out` (atomically): float16 weights, the network
-    record, the step, the training `config` and `metadata`. Returns `out`."""
-    checkpoint, out = Path(checkpoint), Path(out)
-    state = _read(checkpoint)
+    """Writes the shipped form of a checkpoint to `out` (atomically): the weights (float32), the
+    network record, the step, the training `config` and `metadata`. Returns `out`."""
     load_grasp_network(checkpoint)  # a file that does not load is not exported
-    shipped = {key: state[key] for key in ("network", "size", "depth", "step", "config", "parameters") if key in state}
-    shipped["model"] = {k: v.half() if v.is_floating_point() else v for k, v in state["model"].items()}
-    shipped["metadata"] = dict(metadata or {})
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    torch.save(shipped, tmp)
-    os.replace(tmp, out)
-    return out
+    return write_shipped(read_network_file(checkpoint), ("network", "size", "depth"), out, metadata)

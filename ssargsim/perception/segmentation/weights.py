@@ -11,8 +11,6 @@ the state dict in float16 (half the bytes; it loads into a float32 model).
 
 from __future__ import annotations
 
-import os
-import pickle
 from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass
 from pathlib import Path
@@ -22,14 +20,14 @@ import numpy as np
 import torch
 from torch import nn
 
-from ssargsim.errors import ConfigError, InputError, MissingDataError
-from ssargsim.paths import ASSETS_DIR
+from ssargsim.errors import ConfigError, InputError
 from ssargsim.perception.grasping.networks import count_parameters
 from ssargsim.perception.segmentation.config import MaskRCNNConfig, SSNetConfig
 from ssargsim.perception.segmentation.inputs import Window, network_image
 from ssargsim.perception.segmentation.meta_arch import build_maskrcnn, build_ssnet
 from ssargsim.perception.segmentation.postprocess import frame_instances
 from ssargsim.perception.structures import Instances
+from ssargsim.perception.weights_file import read_network_file, resolve_shipped, write_shipped
 
 KINDS = {"ssnet": (SSNetConfig, build_ssnet), "maskrcnn": (MaskRCNNConfig, build_maskrcnn)}
 """The segmentation networks a file can hold: kind -> (config class, builder)."""
@@ -40,21 +38,9 @@ DISPLAY_NAMES = {"ssnet": "SS-Net", "maskrcnn": "Mask R-CNN"}
 Config = TypeVar("Config")
 
 
-def weights_dir() -> Path:
-    """The folder of the shipped weights."""
-    return ASSETS_DIR / "weights"
-
-
 def resolve_segmentation_weights(text: str) -> Path:
     """The file of `--weights`: a shipped name (ssnet, maskrcnn; `default` is ssnet) or a path."""
-    name = "ssnet" if text == "default" else text
-    if name not in SHIPPED:
-        return Path(text)
-    path = weights_dir() / f"{name}.pt"
-    if not path.is_file():
-        raise MissingDataError(f"the shipped {name} weights are missing ({path}); restore them from the repository "
-                               "or pass --weights <run>/last.pt from `ssargsim train ssnet`")
-    return path
+    return resolve_shipped(text, SHIPPED, "ssnet", "ssargsim train ssnet")
 
 
 def config_from_dict(cls: type[Config], values: Mapping) -> Config:
@@ -145,23 +131,6 @@ class SegmentationNetwork:
         return frame_instances(self.detect(image, threshold), window, (width, height), threshold)
 
 
-def read_network_file(path: Path | str) -> dict:
-    """The dict of a network weights file (grasp or segmentation), or a clear MissingDataError /
-    InputError."""
-    path = Path(path)
-    if not path.is_file():
-        raise MissingDataError(f"{path}: no such weights file; give a last.pt of `ssargsim train ...` or a file "
-                               "under assets/weights/")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
-    except (OSError, EOFError, pickle.UnpicklingError, RuntimeError, ValueError) as error:
-        raise InputError(f"{path} is not a network weights file ({type(error).__name__}: "
-                         f"{str(error).splitlines()[0] if str(error) else 'unreadable'})") from None
-    if not isinstance(state, dict) or not isinstance(state.get("network"), dict) or "model" not in state:
-        raise InputError(f"{path} is not a network weights file (no 'network' and 'model' entries)")
-    return state
-
-
 def load_segmentation_network(path: Path | str) -> SegmentationNetwork:
     """The network of a weights file (a training checkpoint or an exported file), in eval mode."""
     path = Path(path)
@@ -189,15 +158,5 @@ def load_segmentation_network(path: Path | str) -> SegmentationNetwork:
 def export_segmentation_network(checkpoint: Path | str, out: Path | str, metadata: dict | None = None) -> Path:
     """Writes the shipped form of a checkpoint to `out` (atomically): float16 weights, the network,
     window and input records, the step, the training `config` and `metadata`. Returns `out`."""
-    checkpoint, out = Path(checkpoint), Path(out)
     load_segmentation_network(checkpoint)  # a file that does not load is not exported
-    state = read_network_file(checkpoint)
-    shipped = {key: state[key] for key in ("network", "window", "input", "step", "config", "parameters")
-               if key in state}
-    shipped["model"] = {k: v.half() if v.is_floating_point() else v for k, v in state["model"].items()}
-    shipped["metadata"] = dict(metadata or {})
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    torch.save(shipped, tmp)
-    os.replace(tmp, out)
-    return out
+    return write_shipped(read_network_file(checkpoint), ("network", "window", "input"), out, metadata, half=True)
