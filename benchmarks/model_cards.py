@@ -66,9 +66,14 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
         f"- Configuration: `{json.dumps(training)}`.",
         "- Command lines (one per resumed piece):", "",
         *[f"      {command}" for command in meta.get("commands", [])], "",
-        "| step | loss | validation accuracy | minutes |", "|---:|---:|---:|---:|",
+        "| step | loss | validation accuracy | minutes | BN recalibrated |", "|---:|---:|---:|---:|---|",
         *[f"| {e['step']} | {'' if e.get('loss') is None else format(e['loss'], '.4f')} | "
-          f"{100 * e['val_accuracy']:.1f} % | {e.get('elapsed_s', float('nan')) / 60:.1f} |" for e in meta.get("log", [])],
+          f"{100 * e['val_accuracy']:.1f} % | {e.get('elapsed_s', float('nan')) / 60:.1f} | "
+          f"{'yes' if e.get('bn_recalibrated') else 'no'} |" for e in meta.get("log", [])],
+        "",
+        "Validation: top-1 Jacquard accuracy on the validation objects (never trained on). Entries without "
+        "batch-norm recalibration used the running averages of training, which lag behind the weights at high "
+        "learning rates (`ssargsim.training.argnet`); the shipped weights are recalibrated.",
         "", "## Measured (Table I)", "",
     ]
     if row is None:

@@ -203,7 +203,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
             recalibrate_batch_norm(model, bn_set, config.batch_size, config.seed, step)
             accuracy, _ = evaluate(model, val_set, decode)
             entry = {"step": step, "loss": loss.total.item(), "val_accuracy": accuracy,
-                     "elapsed_s": previous + time.monotonic() - start}
+                     "elapsed_s": previous + time.monotonic() - start, "bn_recalibrated": True}
             with (out / "log.jsonl").open("a") as log:
                 log.write(json.dumps(entry) + "\n")
         if step % config.checkpoint_every == 0 or step == config.steps:
@@ -213,7 +213,8 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     if entry.get("step") != step and not finished_before:  # validate where this piece stopped
         recalibrate_batch_norm(model, bn_set, config.batch_size, config.seed, step)
         accuracy, _ = evaluate(model, val_set, decode)
-        entry = {"step": step, "loss": None, "val_accuracy": accuracy, "elapsed_s": previous + time.monotonic() - start}
+        entry = {"step": step, "loss": None, "val_accuracy": accuracy, "elapsed_s": previous + time.monotonic() - start,
+                 "bn_recalibrated": True}
         with (out / "log.jsonl").open("a") as log:
             log.write(json.dumps(entry) + "\n")
     _save(checkpoint, state() | {"bn_recalibrated": True})
