@@ -33,6 +33,17 @@ def _commit(record: dict | None) -> str:
     return record["commit"][:12] + (" (uncommitted changes)" if record.get("dirty") else "")
 
 
+def _test_recipe(result: dict | None) -> str:
+    """The simulated test set's recipe from its data card (beside or above the scored folder)."""
+    folder = Path(result["data"]["path"])
+    for candidate in (folder / "dataset.json", folder.parent / "dataset.json"):
+        if candidate.is_file():
+            card = json.loads(candidate.read_text())
+            return (f"`ssargsim data grasps --objects {card['objects']} --n {card['n']} --seed {card['seed']} --out DIR` "
+                    f"({card.get('samples')} samples, objects {', '.join(card['parts'].get('test', []))})")
+    return f"{folder} (no data card found)"
+
+
 def card(path: Path, row: dict | None, table1: Path) -> str:
     """The Markdown card of one weights file."""
     network = load_grasp_network(path)
@@ -45,8 +56,8 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
         f"# {TITLES[network.name]} — `{path.name}`", "",
         f"Written by `benchmarks/model_cards.py` from the file's metadata and {table1}.", "",
         "## Network", "",
-        f"- {network.parameters:,} parameters; file {path.stat().st_size / 1e6:.2f} MB (float16 weights, "
-        "loaded into float32).",
+        f"- {network.parameters:,} parameters; file {path.stat().st_size / 1e6:.2f} MB (float32 weights and "
+        "batch-norm statistics, no optimiser state).",
         f"- Configuration: `{network.config}`.",
         f"- Input: a single-target depth map (Algorithm 1), the centred square resized to {network.size} x "
         f"{network.size}, min-max normalised to [-1, 1] (`ssargsim.perception.grasping.inputs`); trained on the "
@@ -79,6 +90,7 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
     if row is None:
         lines.append(f"Not in {table1}; run `benchmarks/table1.py --weights-dir {path.parent}`.")
     else:
+        lines += [f"- Test data: {_test_recipe(row.get('sim_test'))}."] if row.get("sim_test") else []
         lines += [
             f"- CPU latency, batch 1, 240 x 240: {row['ms']['plain']:.1f} ms as trained, {row['ms']['folded']:.1f} ms "
             "with batch norms folded (median; threads and runs in table1.md).",

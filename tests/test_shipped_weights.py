@@ -1,0 +1,50 @@
+"""The shipped grasp networks load and reproduce the prediction stored by benchmarks/grasp_reference.py."""
+
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+
+from ssargsim.paths import REPO_ROOT
+from ssargsim.perception.grasping.weights import SHIPPED, load_grasp_network
+from ssargsim.perception.weights_file import weights_dir
+
+REFERENCE = REPO_ROOT / "tests" / "data" / "grasp_reference"
+PRESENT = [name for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()]
+"""The grasp networks shipped so far (benchmarks/table1.py lists the others as not trained)."""
+
+
+def _stored() -> dict:
+    return json.loads((REFERENCE / "predictions.json").read_text())["networks"]
+
+
+def _reference_module():
+    spec = importlib.util.spec_from_file_location("grasp_reference", REPO_ROOT / "benchmarks" / "grasp_reference.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_argnet_is_shipped():
+    assert "argnet" in PRESENT, "assets/weights/argnet.pt is missing: `--weights default` needs it"
+
+
+@pytest.mark.parametrize("name", PRESENT)
+def test_shipped_weights_reproduce_the_stored_prediction(name):
+    stored = _stored()
+    assert name in stored, f"no stored prediction for {name}; run benchmarks/grasp_reference.py"
+    network = load_grasp_network(weights_dir() / f"{name}.pt")
+    assert network.name == name and network.size == 240
+    now = _reference_module().reference(np.load(REFERENCE / "input_depth.npy"), name)
+    np.testing.assert_allclose(now["sums"], stored[name]["sums"], rtol=1e-4, atol=1e-2)
+    np.testing.assert_allclose(now["maxima"], stored[name]["maxima"], rtol=1e-4, atol=1e-4)
+    for key, values in stored[name]["grasps"].items():
+        np.testing.assert_allclose(now["grasps"][key], values, rtol=1e-4, atol=1e-4, err_msg=key)
+
+
+@pytest.mark.parametrize("name", PRESENT)
+def test_every_shipped_network_has_a_model_card(name):
+    card = (weights_dir() / f"{name}.md").read_text()
+    assert "## Data" in card and "## Training" in card and "## Measured (Table I)" in card
+    assert "ssargsim train argnet" in card
