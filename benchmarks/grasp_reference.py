@@ -20,7 +20,8 @@ from ssargsim.datasets.jacquard import load_jacquard_sample
 from ssargsim.paths import REPO_ROOT
 from ssargsim.perception.grasping.config import DecodeConfig
 from ssargsim.perception.grasping.decoding import decode_grasps
-from ssargsim.perception.grasping.weights import SHIPPED, load_grasp_network, weights_dir
+from ssargsim.perception.grasping.weights import SHIPPED, load_grasp_network
+from ssargsim.perception.weights_file import weights_dir
 
 REFERENCE = REPO_ROOT / "tests" / "data" / "grasp_reference"
 DECODE = DecodeConfig(max_grasps=3)
