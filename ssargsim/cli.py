@@ -138,8 +138,11 @@ def cmd_scene(args: argparse.Namespace) -> int:
 def cmd_data_grasps(args: argparse.Namespace) -> int:
     """Simulated grasp data in Jacquard's format (ssargsim.datasets.grasp_dataset)."""
     from ssargsim.datasets.grasp_dataset import write_grasp_dataset
+    from ssargsim.datasets.grasp_scenes import GraspSceneConfig
 
-    card = write_grasp_dataset(Path(args.out), args.objects, args.n, seed=args.seed, progress=not args.quiet)
+    config = GraspSceneConfig(view=args.view, object_view_m=args.object_view_m)
+    card = write_grasp_dataset(Path(args.out), args.objects, args.n, seed=args.seed, config=config,
+                               progress=not args.quiet)
     parts = ", ".join(f"{part} {count} samples ({len(card['parts'][part])} objects)" for part, count in card["samples"].items())
     print(f"{args.out}: {parts}; data card in {args.out}/dataset.json")
     return 0
@@ -409,6 +412,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="pool: similar split + YCB objects in neither split + procedural shapes (train/val by "
                         "object); unknown: test only")
     q.add_argument("--n", type=_int_at_least(1), required=True, help="samples to write (at least)")
+    q.add_argument("--view", choices=("workspace", "object"), default="workspace",
+                   help="workspace: the paper's 240 x 240 view of the pile region; object: a square of "
+                        "--object-view-m around each target")
+    q.add_argument("--object-view-m", type=_positive_float, default=0.25, help="side of the object view (m)")
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)

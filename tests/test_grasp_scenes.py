@@ -33,6 +33,19 @@ def test_a_single_object_sample_is_the_cascade_input_with_grasps(library):
     assert 300 < sample.px_per_m < 700  # 240 view pixels over about 0.6 m of table
 
 
+def test_the_object_view_zooms_on_the_target_with_its_labels(library):
+    config = GraspSceneConfig(single_probability=1.0, view="object", object_view_m=0.25)
+    (sample,) = list(scene_samples(library, ["tomato_soup_can"], 0, 5, config))
+    (paper,) = list(scene_samples(library, ["tomato_soup_can"], 0, 5, GraspSceneConfig(single_probability=1.0)))
+    assert sample.view.side < paper.view.side and sample.mask.sum() > 3.5 * paper.mask.sum()  # 2x zoom
+    assert sample.px_per_m == pytest.approx(240 / 0.25, rel=0.05)  # 240 view pixels over 0.25 m at the can
+    assert len(sample.grasps) > 0
+    x, y = sample.grasps.centers.T
+    assert np.all(sample.mask[np.round(y).astype(int), np.round(x).astype(int)])
+    with pytest.raises(ConfigError, match="view"):
+        GraspSceneConfig(view="close")
+
+
 def test_samples_are_deterministic_and_piles_give_several(library):
     config = GraspSceneConfig(single_probability=0.0, stacked_probability=0.0, pile_counts=(4,))
     first = list(scene_samples(library, NAMES, 1, 7, config))

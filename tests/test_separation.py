@@ -100,3 +100,22 @@ def test_view_mapping_round_trips_and_matches_the_crop():
     assert view.crop(mask).dtype == bool
     with pytest.raises(InputError, match="does not fit"):
         SquareView(u0=900, v0=0, side=623).crop(columns)
+
+
+def test_the_object_view_is_a_metric_square_around_the_target():
+    from ssargsim.planning.ssargnet.view import object_view
+
+    K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
+    depth = np.full((480, 640), 0.8, np.float32)
+    mask = np.zeros((480, 640), bool)
+    mask[200:260, 300:380] = True
+    depth[mask] = 0.6
+    view = object_view(mask, depth, K, 0.2, 240)
+    assert view.side == 200  # 0.2 m * 600 px / 0.6 m
+    assert (view.u0, view.v0) == (240, 130)  # centred on the box (300..379, 200..259)
+    corner = np.zeros_like(mask)
+    corner[0:10, 630:640] = True
+    edge = object_view(corner, depth, K, 0.2, 240)
+    assert (edge.u0, edge.v0, edge.side) == (640 - 150, 0, 150)  # 0.2 * 600 / 0.8, inside the frame
+    with pytest.raises(InputError, match="valid depth"):
+        object_view(np.zeros_like(mask), depth, K, 0.2)

@@ -3,7 +3,8 @@
 One sample is one target object in a seeded scene (a single object in a natural resting pose, or
 an adjacent or stacked pile, where it is partly occluded): its ground-truth mask, Algorithm 1 on
 the noise-free depth (`perfect`) and on the D435i robust depth (`stereo`), both in the 240 x 240
-workspace view, the view's RGB, and the antipodal grasp rectangles of `ssargsim.datasets.
+view (the paper's workspace view, or with `view="object"` a metric square around the target), the
+view's RGB, and the antipodal grasp rectangles of `ssargsim.datasets.
 antipodal` (view pixels). Several targets of one scene give several samples. Everything is
 seeded by (seed, scene index): the same arguments give the same samples.
 """
@@ -22,7 +23,7 @@ from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, InputError, SceneGenerationError
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.perception.structures import GraspRectangles
-from ssargsim.planning.ssargnet.view import SquareView, workspace_view
+from ssargsim.planning.ssargnet.view import VIEWS, SquareView, object_view, workspace_view
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import CameraRig, Capture
 from ssargsim.sim.cell import Cell
@@ -46,6 +47,10 @@ class GraspSceneConfig:
     min_visible_pixels: int = 150
     """A target must show at least this many view pixels."""
     view_size: int = 240
+    view: str = "workspace"
+    """`workspace`: the paper's view of the whole pile region; `object`: a square of
+    `object_view_m` around each target (`ssargsim.planning.ssargnet.view.object_view`)."""
+    object_view_m: float = 0.25
     antipodal: AntipodalConfig = field(default_factory=AntipodalConfig)
 
     def __post_init__(self) -> None:
@@ -53,6 +58,8 @@ class GraspSceneConfig:
             raise ConfigError(f"GraspSceneConfig probabilities must be in [0, 1], got {self}")
         if not self.pile_counts or min(self.pile_counts) < 2 or self.targets_per_scene < 1 or self.view_size < 16:
             raise ConfigError(f"GraspSceneConfig: pile_counts >= 2, targets_per_scene >= 1, view_size >= 16; got {self}")
+        if self.view not in VIEWS or not self.object_view_m > 0:
+            raise ConfigError(f"GraspSceneConfig.view = {self.view!r}: use one of {VIEWS}, with object_view_m > 0 m")
 
 
 @dataclass(frozen=True)
@@ -135,20 +142,22 @@ def scene_samples(
     arrangement = generated.arrangement
     ids, counts = np.unique(capture.segmentation[capture.segmentation > 0], return_counts=True)
     order = ids[np.argsort(-counts, kind="stable")][: config.targets_per_scene]
-    scene_view = view.crop(capture.depth_true, cv2.INTER_NEAREST_EXACT)
-    rgb = view.crop(capture.rgb)
     for object_id in order:
         mask = capture.segmentation == object_id
-        mask_view = view.crop(mask)
-        if mask_view.sum() < config.min_visible_pixels:
+        if view.crop(mask).sum() < config.min_visible_pixels:  # visible enough in the paper's view
             continue
-        perfect = view.crop(separate_target(mask, capture.depth_true))
+        target_view = view if config.view == "workspace" else object_view(
+            mask, capture.depth_true, capture.K, config.object_view_m, config.view_size)
+        mask_view = target_view.crop(mask)
+        scene_view = target_view.crop(capture.depth_true, cv2.INTER_NEAREST_EXACT)
+        rgb = target_view.crop(capture.rgb)
+        perfect = target_view.crop(separate_target(mask, capture.depth_true))
         stereo_mask = mask & (capture.depth > 0)
-        stereo = view.crop(separate_target(stereo_mask, capture.depth)) if stereo_mask.any() else perfect
-        px_per_m = float(capture.K[0, 0] / np.median(capture.depth_true[mask]) / view.scale)
+        stereo = target_view.crop(separate_target(stereo_mask, capture.depth)) if stereo_mask.any() else perfect
+        px_per_m = float(capture.K[0, 0] / np.median(capture.depth_true[mask]) / target_view.scale)
         grasps = label_grasps(mask_view, scene_view, px_per_m, config.antipodal)
         yield ViewSample(
             name=generated.objects[int(object_id) - 1].name, object_id=int(object_id), scene=scene, arrangement=arrangement,
-            perfect_depth=perfect, stereo_depth=stereo, rgb=rgb, mask=mask_view, grasps=grasps, view=view,
+            perfect_depth=perfect, stereo_depth=stereo, rgb=rgb, mask=mask_view, grasps=grasps, view=target_view,
             px_per_m=px_per_m,
         )

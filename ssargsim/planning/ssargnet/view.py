@@ -1,6 +1,10 @@
 """The network input view: a square crop of the 1280 x 720 frame around the workspace,
 down-sampled to 240 x 240 (paper Sec. III-B), and the mapping between its pixels and the frame's.
 
+`object_view` is an option beside the paper's view, never a silent replacement: a square of fixed
+metric size around one target, so that the target fills the network's input about as an object
+fills a Jacquard image. A network is fed the view it was trained on (its weights file says which).
+
 Pixel coordinates are (u, v) = (column, row), x right, y down, with pixel centres at integers.
 """
 
@@ -77,4 +81,27 @@ def workspace_view(
     mid = (uv.min(axis=0) + uv.max(axis=0)) / 2.0
     u0 = int(np.clip(round(mid[0] - side / 2.0), 0, width - side))
     v0 = int(np.clip(round(mid[1] - side / 2.0), 0, height - side))
+    return SquareView(u0, v0, side, size)
+
+
+VIEWS = ("workspace", "object")
+"""The paper's view of the whole workspace, or the per-object zoomed view."""
+
+
+def object_view(mask: np.ndarray, depth: np.ndarray, K: np.ndarray, side_m: float, size: int = 240) -> SquareView:
+    """The square of `side_m` metres at the target's median valid depth (side = side_m * fx / z px),
+    centred on the mask's bounding box and shifted to lie inside the frame (at most the frame's
+    height). InputError if the mask has no valid depth."""
+    mask = np.asarray(mask, dtype=bool)
+    if mask.shape != depth.shape:
+        raise InputError(f"mask {mask.shape} and depth {depth.shape} must be the same (H, W) image")
+    valid = mask & (depth > 0)
+    if not valid.any() or not side_m > 0:
+        raise InputError("object_view needs a mask with valid depth and a side > 0 m")
+    h, w = depth.shape
+    z = float(np.median(depth[valid]))
+    side = int(min(round(side_m * K[0, 0] / z), h, w))
+    rows, cols = np.nonzero(mask)
+    u0 = int(np.clip(round((cols.min() + cols.max() + 1 - side) / 2), 0, w - side))
+    v0 = int(np.clip(round((rows.min() + rows.max() + 1 - side) / 2), 0, h - side))
     return SquareView(u0, v0, side, size)
