@@ -133,3 +133,13 @@ def test_ss_argnet_plans_a_cycle_on_ss_net_masks(tmp_path):
     assert planner.segmenter.masks(observation).shape[1:] == frame.depth.shape
     grasps = planner.plan(observation)
     assert isinstance(grasps, list) and all(g.info["timing"]["segmentation"] > 0 for g in grasps)
+
+
+def test_a_network_trained_on_the_object_view_is_fed_that_view():
+    frame, masks = _frame()
+    network = GraspNetwork(_AreaNet(), ArgNetConfig(), 64, "stereo", 0, 0, view="object", object_view_m=0.1)
+    first = plan_cascade(frame, masks, network, CascadeConfig())[0]
+    assert first.info["mask_index"] == 1
+    side = round(0.1 * 500.0 / 0.42)  # the object view: 0.1 m at the high box's depth
+    assert first.info["opening_px"] == pytest.approx(30 * side / 64)
+    assert first.width == pytest.approx(30 * side / 64 * 0.42 / 500.0, rel=1e-6)

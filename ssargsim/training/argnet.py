@@ -152,9 +152,12 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     if config_path.exists() and json.loads(config_path.read_text()) != asdict(config):
         raise ConfigError(f"{out} holds a training run with another configuration; resume it with the same one")
     config_path.write_text(json.dumps(asdict(config), indent=1))
-    card = data / "dataset.json"
-    (out / "data.json").write_text(json.dumps({"path": str(data.resolve()), "card": json.loads(card.read_text())
-                                               if card.is_file() else None}, indent=1))
+    card_path = data / "dataset.json"
+    card = json.loads(card_path.read_text()) if card_path.is_file() else None
+    (out / "data.json").write_text(json.dumps({"path": str(data.resolve()), "card": card}, indent=1))
+    scenes = (card or {}).get("config", {})  # the data's view is the network's (the paper's by default)
+    record = network_record(config.network(), config.size, config.depth, scenes.get("view", "workspace"),
+                            scenes.get("object_view_m"))
     if command:
         with (out / "commands.txt").open("a") as commands:
             commands.write(command + "\n")
@@ -179,7 +182,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
         return {"model": model.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
                 "elapsed_s": previous + time.monotonic() - start,
                 "torch_rng": torch.get_rng_state(), "data_rng": train_set.rng, "config": asdict(config),
-                "parameters": count_parameters(model)} | network_record(config.network(), config.size, config.depth)
+                "parameters": count_parameters(model)} | record
 
     start = time.monotonic()
     bar = tqdm(total=config.steps, initial=step, unit="step", disable=not progress, desc=config.model)

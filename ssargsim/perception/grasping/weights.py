@@ -48,6 +48,10 @@ class GraspNetwork:
     path: Path | None = None
     training: dict = field(default_factory=dict)
     """The training run's configuration (TrainConfig fields), {} if the file does not say."""
+    view: str = "workspace"
+    """The view it learnt from: `workspace` (the paper's) or `object` (a square around each target)."""
+    object_view_m: float | None = None
+    """The side of the object view (m), for `view == "object"`."""
     metadata: dict = field(default_factory=dict)
     """What the exporter added (data, metrics, command)."""
 
@@ -70,10 +74,12 @@ class GraspNetwork:
         return self.predict(torch.from_numpy(image)[None, None])
 
 
-def network_record(config: ArgNetConfig | GRConvNetConfig, size: int, depth: str) -> dict:
-    """The `network`, `size` and `depth` entries of a weights file."""
+def network_record(config: ArgNetConfig | GRConvNetConfig, size: int, depth: str, view: str = "workspace",
+                   object_view_m: float | None = None) -> dict:
+    """The `network`, `size`, `depth` and `view` entries of a weights file."""
     kind = "grconvnet" if isinstance(config, GRConvNetConfig) else "argnet"
-    return {"network": {"kind": kind, "config": asdict(config)}, "size": int(size), "depth": depth}
+    return {"network": {"kind": kind, "config": asdict(config)}, "size": int(size), "depth": depth,
+            "view": {"kind": view, "side_m": object_view_m if view == "object" else None}}
 
 
 def load_grasp_network(path: Path | str) -> GraspNetwork:
@@ -86,16 +92,18 @@ def load_grasp_network(path: Path | str) -> GraspNetwork:
         model = build_network(config)
         model.load_state_dict(state["model"])
         size, depth, step = int(state["size"]), str(state["depth"]), int(state.get("step", 0))
+        view = dict(state.get("view") or {"kind": "workspace"})  # files before the object view: the paper's
     except (KeyError, TypeError, ValueError, RuntimeError) as error:
         why = f"missing key {error}" if isinstance(error, KeyError) else f"{type(error).__name__}: {error}"
         raise InputError(f"{path} is not a grasp-network file ({why.splitlines()[0]})") from None
     model = model.eval().to(memory_format=torch.channels_last)
     return GraspNetwork(model, config, size, depth, step, count_parameters(model), path,
-                        dict(state.get("config") or {}), dict(state.get("metadata") or {}))
+                        dict(state.get("config") or {}), view["kind"], view.get("side_m"),
+                        dict(state.get("metadata") or {}))
 
 
 def export_grasp_network(checkpoint: Path | str, out: Path | str, metadata: dict | None = None) -> Path:
     """Writes the shipped form of a checkpoint to `out` (atomically): the weights (float32), the
     network record, the step, the training `config` and `metadata`. Returns `out`."""
     load_grasp_network(checkpoint)  # a file that does not load is not exported
-    return write_shipped(read_network_file(checkpoint), ("network", "size", "depth"), out, metadata)
+    return write_shipped(read_network_file(checkpoint), ("network", "size", "depth", "view"), out, metadata)

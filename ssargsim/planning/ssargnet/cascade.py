@@ -4,7 +4,8 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
   1. segmentation: one mask per object (`ssargsim.planning.ssargnet.segmenter`);
   2. the collision-free strategy (Sec. V-D, `ssargsim.planning.strategy`): the objects ordered
      by height, the highest first (or, without it, every object at once);
-  3. separation: Algorithm 1 on each target's mask, in the 240 x 240 workspace view;
+  3. separation: Algorithm 1 on each target's mask, in the 240 x 240 workspace view (or the view
+     around the target, for a network trained on the per-object view: its weights file says);
   4. grasp prediction: the network's four maps, the best peaks inside the target's mask;
   5. pose: each peak to a 7-DoF grasp in the base frame (Eq. 9–16, `ssargsim.planning.pose`),
      closing to the predicted width (or the full stroke with `fixed_width`).
@@ -29,7 +30,7 @@ from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pointcloud import depth_to_points
 from ssargsim.planning.pose import grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
-from ssargsim.planning.ssargnet.view import SquareView, workspace_view
+from ssargsim.planning.ssargnet.view import SquareView, object_view, workspace_view
 from ssargsim.planning.strategy import highest_first, object_heights
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
@@ -91,6 +92,8 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
     for target in order[: config.max_targets]:
         mask = masks[target - 1]
         clock = time.perf_counter()
+        if network.view == "object":  # the network learnt a square around each target: feed it that
+            view = object_view(mask, frame.depth, frame.K, network.object_view_m, network.size)
         single = view.crop(separate_target(mask & (frame.depth > 0), frame.depth))  # Algorithm 1
         mask_view = view.crop(mask)
         timing["separation"] += time.perf_counter() - clock
