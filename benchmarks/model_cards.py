@@ -95,7 +95,8 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
             f"- CPU latency, batch 1, 240 x 240: {row['ms']['plain']:.1f} ms as trained, {row['ms']['folded']:.1f} ms "
             "with batch norms folded (median; threads and runs in table1.md).",
             f"- Top-1 Jacquard accuracy (IoU > 0.25, angle < 30°): simulated test set {_accuracy(row.get('sim_test'))}; "
-            f"Jacquard samples {_accuracy(row.get('jacquard'))}; Cornell samples {_accuracy(row.get('cornell'))}.",
+            f"Jacquard samples {_accuracy(row.get('jacquard'))}, with Algorithm 1 applied through their masks "
+            f"{_accuracy(row.get('jacquard_separated'))}; Cornell samples {_accuracy(row.get('cornell'))}.",
         ]
     lines += ["", f"Exported from `{meta.get('run')}` at commit {_commit(meta.get('exported_at_commit'))}.", ""]
     return "\n".join(lines)

@@ -38,7 +38,9 @@ PAPER = {  # Table I: parameters (MB), speed (ms, the paper's hardware), accurac
     "baseline": {"name": "Baseline", "mb": 6.33, "ms": 17.1, "accuracy": 91.6},
     "argnet": {"name": "ARG-Net", "mb": 7.52, "ms": 18.7, "accuracy": 96.2},
 }
-SETS = ("sim_test", "jacquard", "cornell")
+SETS = ("sim_test", "jacquard", "jacquard_separated", "cornell")
+"""`jacquard_separated`: the Jacquard samples with Algorithm 1 applied through their object masks
+first, as the cascade feeds its network (their background is not flattened otherwise)."""
 
 
 def find_checkpoints(root: Path) -> list[tuple[str, GraspNetwork]]:
@@ -60,19 +62,19 @@ def latency(checkpoint: GraspNetwork, size: int, runs: int, warmup: int) -> dict
 def table(rows: list[dict]) -> str:
     """The Markdown table: ours beside the paper's value for each model."""
     lines = ["| model | checkpoint | step | parameters | MB fp32 (paper) | CPU ms plain / folded (paper) | "
-             "sim test % | Jacquard % (paper) | Cornell % |", "|" + "---|" * 9]
+             "sim test % | Jacquard % (paper) | Jacquard, Alg. 1 via masks % | Cornell % |", "|" + "---|" * 10]
     for row in rows:
         paper = PAPER[row["model"]]
         if row["checkpoint"] is None:
             lines.append(f"| {paper['name']} | not trained | | | ({paper['mb']:.2f}) | ({paper['ms']:.1f}) | | "
-                         f"({paper['accuracy']:.1f}) | |")
+                         f"({paper['accuracy']:.1f}) | | |")
             continue
         acc = {s: "n/a" if row[s] is None else f"{100 * row[s]['accuracy']:.1f} (n={row[s]['n_images']})"
                for s in SETS}
         lines.append(f"| {paper['name']} | {row['checkpoint']} | {row['step']} | {row['parameters']:,} | "
                      f"{4e-6 * row['parameters']:.2f} ({paper['mb']:.2f}) | {row['ms']['plain']:.1f} / "
                      f"{row['ms']['folded']:.1f} ({paper['ms']:.1f}) | {acc['sim_test']} | {acc['jacquard']} "
-                     f"({paper['accuracy']:.1f}) | {acc['cornell']} |")
+                     f"({paper['accuracy']:.1f}) | {acc['jacquard_separated']} | {acc['cornell']} |")
     return "\n".join(lines)
 
 
@@ -87,9 +89,10 @@ def table1(weights_dir: Path, sets: dict[str, Path | None], out: Path, threads: 
                "step": checkpoint.step, "parameters": checkpoint.parameters, "size": checkpoint.size,
                "ms": latency(checkpoint, size, runs, warmup)}
         for name in SETS:
-            folder = sets.get(name)
+            folder = sets.get("jacquard" if name == "jacquard_separated" else name)
             row[name] = None if folder is None else evaluate_folder(
-                checkpoint, folder, out / "evals" / label / name, EvalConfig(overlays=overlays, threads=threads))
+                checkpoint, folder, out / "evals" / label / name,
+                EvalConfig(overlays=overlays, threads=threads, separate=name == "jacquard_separated"))
         rows.append(row)
     trained = {row["model"] for row in rows}
     rows += [{"model": m, "checkpoint": None} for m in MODELS if m not in trained]

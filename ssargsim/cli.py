@@ -211,7 +211,8 @@ def cmd_eval_argnet(args: argparse.Namespace) -> int:
     find_samples(Path(args.data))  # a bad --data fails here, before the checkpoint is loaded
     checkpoint = load_grasp_network(weights)
     metrics = evaluate_folder(checkpoint, Path(args.data), Path(args.out),
-                              EvalConfig(overlays=args.overlays, depth=args.depth, threads=args.threads))
+                              EvalConfig(overlays=args.overlays, depth=args.depth, threads=args.threads,
+                                         separate=args.separate))
     print(f"{checkpoint.name} step {checkpoint.step} on {args.data} ({metrics['data']['format']}): accuracy "
           f"{100 * metrics['accuracy']:.1f} % ({metrics['n_correct']}/{metrics['n_images']}); {args.out}/metrics.json")
     return 0
@@ -484,6 +485,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--overlays", type=_int_at_least(0), default=12, help="overlay PNGs of the first N images")
     q.add_argument("--depth", choices=("stereo", "perfect"), default=None,
                    help="Jacquard-format depth to read (default: the checkpoint's training depth)")
+    q.add_argument("--separate", action="store_true",
+                   help="apply Algorithm 1 with each sample's mask first (real Jacquard images; as the cascade does)")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_eval_argnet)

@@ -148,6 +148,28 @@ def test_a_model_that_draws_the_ground_truth_scores_everything(tmp_path):
     assert abs(record["predicted"]["y"] - sample.grasps.centers[0, 1]) < 2.5
 
 
+def test_separation_flattens_a_tilted_background_before_the_network(tmp_path):
+    sample = _bar_sample("bar", 0.0, shape=(96, 96))
+    depth = sample.depth + np.linspace(-0.05, 0.05, 96, dtype=np.float32)[None, :] * ~sample.mask
+    tilted = GraspSample(sample.name, sample.rgb, depth.astype(np.float32), sample.mask, sample.grasps)
+    write_jacquard_sample(tmp_path / "data" / "0_bar", tilted, stereo_depth=tilted.depth)
+    seen = []
+
+    class _Recorder(nn.Module):
+        def forward(self, images):
+            seen.append(images.clone())
+            return GraspMaps(*(torch.zeros_like(images) for _ in range(4)))
+
+    network = GraspNetwork(_Recorder(), ArgNetConfig(), 96, "stereo", 0, 0)
+    for separate in (False, True):
+        metrics = evaluate_folder(network, tmp_path / "data", tmp_path / f"out{separate}",
+                                  EvalConfig(overlays=0, threads=1, separate=separate))
+        assert metrics["separated"] is separate
+    raw, flat = (x[0, 0].numpy() for x in seen)
+    background = ~sample.mask
+    assert np.ptp(raw[background]) > 1.0 and np.ptp(flat[background]) == 0.0  # Algorithm 1: one flat level
+
+
 def test_rectangles_map_back_to_the_original_image():
     grasps = GraspRectangles(np.array([[100.0, 50.0]]), np.array([0.4]), np.array([20.0]), np.array([10.0]))
     back = original_grasps(resized_grasps(grasps, (100, 200), 40), (100, 200), 40)

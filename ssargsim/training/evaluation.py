@@ -33,6 +33,7 @@ from ssargsim.perception.grasping.metrics import JacquardCriterion, correct_pred
 from ssargsim.perception.structures import GraspRectangles, iou, pairwise_iou
 from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.weights import GraspNetwork
+from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.training.argnet import resized_grasps
 
 _PREDICTED = (0, 0, 255)  # BGR red
@@ -48,6 +49,10 @@ class EvalConfig:
     depth: str | None = None
     """Jacquard-format depth: `stereo`, `perfect`, or None for the checkpoint's training depth."""
     threads: int = 2
+    separate: bool = False
+    """Apply Algorithm 1 with the sample's object mask before the network (as the cascade feeds it);
+    for real Jacquard images, whose background is not flattened. Samples without a mask (Cornell)
+    are fed as they are."""
     criterion: JacquardCriterion = field(default_factory=JacquardCriterion)
     decode: DecodeConfig = field(default_factory=DecodeConfig)
 
@@ -155,7 +160,10 @@ def evaluate_folder(checkpoint: GraspNetwork, data: Path, out: Path, config: Eva
         sample = _load(fmt, prefix, depth)
         if len(sample.grasps) == 0:
             continue  # Jacquard's metric needs at least one labelled grasp
-        image, _ = network_input(sample.depth, size)
+        depth_map = sample.depth
+        if config.separate and sample.mask is not None and (sample.mask & (sample.depth > 0)).any():
+            depth_map = separate_target(sample.mask & (sample.depth > 0), sample.depth)  # Algorithm 1
+        image, _ = network_input(depth_map, size)
         truth = resized_grasps(sample.grasps, sample.shape, size)
         maps = checkpoint.predict(torch.from_numpy(image)[None, None])
         peaks = decode_grasps(maps, config.decode)
@@ -181,7 +189,7 @@ def evaluate_folder(checkpoint: GraspNetwork, data: Path, out: Path, config: Eva
         "n_unlabelled": len(prefixes) - len(records),
         "model": checkpoint.name, "data": {"path": str(data), "format": fmt},
         "weights": str(checkpoint.path), "step": checkpoint.step, "parameters": checkpoint.parameters,
-        "size": size, "depth": None if fmt == "cornell" else depth,
+        "size": size, "depth": None if fmt == "cornell" else depth, "separated": config.separate,
         "criterion": asdict(config.criterion) | {"max_angle_difference_deg": math.degrees(
             config.criterion.max_angle_difference)},
         "decode": asdict(config.decode), "train_config": checkpoint.training,
