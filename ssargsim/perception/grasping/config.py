@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ssargsim.errors import ConfigError
+from ssargsim.perception.checks import boolean, counts, is_int, is_number, probability, require
 
 
 @dataclass(frozen=True)
@@ -35,15 +35,15 @@ class ArgNetConfig:
     """Squash the quality head into (0, 1); False leaves it raw, as GR-ConvNet trains it."""
 
     def __post_init__(self) -> None:
-        _counts(self, input_channels=1, channels=1, residual_modules=1, bottleneck_ratio=1, reduction=1)
-        _require(self, "bottleneck_ratio", (8 * self.channels) % self.bottleneck_ratio == 0,
+        counts(self, input_channels=1, channels=1, residual_modules=1, bottleneck_ratio=1, reduction=1)
+        require(self, "bottleneck_ratio", (8 * self.channels) % self.bottleneck_ratio == 0,
                  f"a divisor of 8 * channels = {8 * self.channels}")
-        _require(self, "reduction", self.reduction <= 8 * self.channels,
+        require(self, "reduction", self.reduction <= 8 * self.channels,
                  f"at most 8 * channels = {8 * self.channels}")
-        _require(self, "spatial_kernel", _is_int(self.spatial_kernel) and self.spatial_kernel >= 1
+        require(self, "spatial_kernel", is_int(self.spatial_kernel) and self.spatial_kernel >= 1
                  and self.spatial_kernel % 2 == 1, "an odd positive kernel size")
-        _probability(self, "dropout")
-        _boolean(self, "attention", "sigmoid_quality")
+        probability(self, "dropout")
+        boolean(self, "attention", "sigmoid_quality")
 
 
 @dataclass(frozen=True)
@@ -65,9 +65,9 @@ class GRConvNetConfig:
     """Squash the quality head into (0, 1); False leaves it raw, as the original does."""
 
     def __post_init__(self) -> None:
-        _counts(self, input_channels=1, channels=1, residual_blocks=1)
-        _probability(self, "dropout")
-        _boolean(self, "sigmoid_quality")
+        counts(self, input_channels=1, channels=1, residual_blocks=1)
+        probability(self, "dropout")
+        boolean(self, "sigmoid_quality")
 
 
 @dataclass(frozen=True)
@@ -91,9 +91,9 @@ class LossConfig:
     def __post_init__(self) -> None:
         for name in ("quality_weight", "cos_weight", "sin_weight", "width_weight"):
             value = getattr(self, name)
-            _require(self, name, _is_number(value) and value >= 0.0, "a non-negative number")
-        _require(self, "beta", _is_number(self.beta) and self.beta > 0.0, "a positive number")
-        _require(self, "positive_weight", _is_number(self.positive_weight) and self.positive_weight > 0.0,
+            require(self, name, is_number(value) and value >= 0.0, "a non-negative number")
+        require(self, "beta", is_number(self.beta) and self.beta > 0.0, "a positive number")
+        require(self, "positive_weight", is_number(self.positive_weight) and self.positive_weight > 0.0,
                  "a positive number")
 
 
@@ -126,37 +126,8 @@ class DecodeConfig:
     def __post_init__(self) -> None:
         for name in ("quality_sigma", "angle_sigma", "width_sigma"):
             value = getattr(self, name)
-            _require(self, name, _is_number(value) and value >= 0.0, "a non-negative number (px)")
-        _require(self, "width_scale", _is_number(self.width_scale) and self.width_scale > 0.0,
+            require(self, name, is_number(value) and value >= 0.0, "a non-negative number (px)")
+        require(self, "width_scale", is_number(self.width_scale) and self.width_scale > 0.0,
                  "a positive number (px)")
-        _counts(self, min_distance=0, max_grasps=1)
-        _require(self, "threshold", _is_number(self.threshold), "a number")
-
-
-def _is_int(value: object) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and value == value
-
-
-def _require(config: object, name: str, ok: bool, expected: str) -> None:
-    if not ok:
-        raise ConfigError(f"{type(config).__name__}.{name} = {getattr(config, name)!r}: expected {expected}")
-
-
-def _counts(config: object, **minimum: int) -> None:
-    for name, low in minimum.items():
-        value = getattr(config, name)
-        _require(config, name, _is_int(value) and value >= low, f"an integer >= {low}")
-
-
-def _probability(config: object, name: str) -> None:
-    value = getattr(config, name)
-    _require(config, name, _is_number(value) and 0.0 <= value < 1.0, "a probability in [0, 1)")
-
-
-def _boolean(config: object, *names: str) -> None:
-    for name in names:
-        _require(config, name, isinstance(getattr(config, name), bool), "True or False")
+        counts(self, min_distance=0, max_grasps=1)
+        require(self, "threshold", is_number(self.threshold), "a number")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ssargsim.errors import ConfigError
+from ssargsim.perception.checks import counts, int_tuple, is_number, probability, require
 
 CLASSES = ("background", "object")
 """Category-agnostic: one foreground class."""
@@ -43,17 +43,17 @@ class SwinConfig:
     """Drop-path probability of the last block, rising linearly from 0 at the first."""
 
     def __post_init__(self) -> None:
-        _counts(self, embed_dim=1, window_size=2, patch_size=1)
-        _require(self, "depths", _int_tuple(self.depths, 1) and len(self.depths) == 4,
+        counts(self, embed_dim=1, window_size=2, patch_size=1)
+        require(self, "depths", int_tuple(self.depths, 1) and len(self.depths) == 4,
                  "four positive integers (stages at strides 4, 8, 16, 32)")
-        _require(self, "num_heads", _int_tuple(self.num_heads, 1) and len(self.num_heads) == 4,
+        require(self, "num_heads", int_tuple(self.num_heads, 1) and len(self.num_heads) == 4,
                  "four positive integers")
         for stage, heads in enumerate(self.num_heads):
             channels = self.embed_dim * 2**stage
-            _require(self, "num_heads", channels % heads == 0,
+            require(self, "num_heads", channels % heads == 0,
                      f"heads dividing each stage's channels; stage {stage} has {channels}")
-        _require(self, "mlp_ratio", _is_number(self.mlp_ratio) and self.mlp_ratio > 0, "a positive number")
-        _probability(self, "stochastic_depth")
+        require(self, "mlp_ratio", is_number(self.mlp_ratio) and self.mlp_ratio > 0, "a positive number")
+        probability(self, "stochastic_depth")
 
     @property
     def channels(self) -> tuple[int, ...]:
@@ -72,8 +72,8 @@ class ResNetConfig:
     detectron2 trains Mask R-CNN from scratch)."""
 
     def __post_init__(self) -> None:
-        _require(self, "depth", self.depth in (18, 34, 50), "18, 34 or 50")
-        _require(self, "norm", self.norm in ("batch", "group"), '"batch" or "group"')
+        require(self, "depth", self.depth in (18, 34, 50), "18, 34 or 50")
+        require(self, "norm", self.norm in ("batch", "group"), '"batch" or "group"')
 
 
 @dataclass(frozen=True)
@@ -130,27 +130,27 @@ class DetectorConfig:
     detections_per_image: int = 100
 
     def __post_init__(self) -> None:
-        _counts(self, min_size=32, max_size=32, fpn_channels=1, rpn_pre_nms_top_n_train=1,
+        counts(self, min_size=32, max_size=32, fpn_channels=1, rpn_pre_nms_top_n_train=1,
                 rpn_pre_nms_top_n_test=1, rpn_post_nms_top_n_train=1, rpn_post_nms_top_n_test=1,
                 rpn_batch_size=1, box_head_width=1, box_batch_size=1, mask_head_convs=1, mask_head_channels=1,
                 detections_per_image=1)
-        _require(self, "max_size", self.max_size >= self.min_size, f"at least min_size = {self.min_size}")
+        require(self, "max_size", self.max_size >= self.min_size, f"at least min_size = {self.min_size}")
         for name in ("rgb_mean", "rgb_std"):
             value = getattr(self, name)
-            _require(self, name, isinstance(value, tuple) and len(value) == 3 and all(map(_is_number, value)),
+            require(self, name, isinstance(value, tuple) and len(value) == 3 and all(map(is_number, value)),
                      "three numbers (R, G, B)")
-        _require(self, "rgb_std", all(s > 0 for s in self.rgb_std), "three positive numbers")
-        _require(self, "depth_std_m", _is_number(self.depth_std_m) and self.depth_std_m > 0, "a positive number (m)")
-        _require(self, "anchor_sizes", _int_tuple(self.anchor_sizes, 1) and len(self.anchor_sizes) == FPN_LEVELS,
+        require(self, "rgb_std", all(s > 0 for s in self.rgb_std), "three positive numbers")
+        require(self, "depth_std_m", is_number(self.depth_std_m) and self.depth_std_m > 0, "a positive number (m)")
+        require(self, "anchor_sizes", int_tuple(self.anchor_sizes, 1) and len(self.anchor_sizes) == FPN_LEVELS,
                  f"{FPN_LEVELS} positive integers (px), one per FPN level")
-        _require(self, "aspect_ratios", isinstance(self.aspect_ratios, tuple) and len(self.aspect_ratios) >= 1
-                 and all(_is_number(r) and r > 0 for r in self.aspect_ratios), "positive numbers (height / width)")
+        require(self, "aspect_ratios", isinstance(self.aspect_ratios, tuple) and len(self.aspect_ratios) >= 1
+                 and all(is_number(r) and r > 0 for r in self.aspect_ratios), "positive numbers (height / width)")
         for name in ("rpn_nms_threshold", "rpn_fg_iou", "rpn_bg_iou", "rpn_positive_fraction", "box_fg_iou",
                      "box_bg_iou", "box_positive_fraction", "score_threshold", "box_nms_threshold"):
             value = getattr(self, name)
-            _require(self, name, _is_number(value) and 0.0 <= value <= 1.0, "a number in [0, 1]")
-        _require(self, "rpn_bg_iou", self.rpn_bg_iou <= self.rpn_fg_iou, f"at most rpn_fg_iou = {self.rpn_fg_iou}")
-        _require(self, "box_bg_iou", self.box_bg_iou <= self.box_fg_iou, f"at most box_fg_iou = {self.box_fg_iou}")
+            require(self, name, is_number(value) and 0.0 <= value <= 1.0, "a number in [0, 1]")
+        require(self, "rpn_bg_iou", self.rpn_bg_iou <= self.rpn_fg_iou, f"at most rpn_fg_iou = {self.rpn_fg_iou}")
+        require(self, "box_bg_iou", self.box_bg_iou <= self.box_fg_iou, f"at most box_fg_iou = {self.box_fg_iou}")
 
     def image_mean(self, input_channels: int) -> list[float]:
         """The transform's per-channel mean: RGB, then 0 for the (relative) depth."""
@@ -179,9 +179,9 @@ class LossWeights:
     """Weight of the box head's classification + regression losses."""
 
     def __post_init__(self) -> None:
-        _require(self, "alpha", _is_number(self.alpha) and 0.0 <= self.alpha <= 1.0, "a number in [0, 1]")
+        require(self, "alpha", is_number(self.alpha) and 0.0 <= self.alpha <= 1.0, "a number in [0, 1]")
         for name in ("beta", "box_weight"):
-            _require(self, name, _is_number(getattr(self, name)) and getattr(self, name) >= 0, "a non-negative number")
+            require(self, name, is_number(getattr(self, name)) and getattr(self, name) >= 0, "a non-negative number")
 
 
 @dataclass(frozen=True)
@@ -215,37 +215,9 @@ class MaskRCNNConfig:
 
 
 def _channels(config: object) -> None:
-    _require(config, "input_channels", getattr(config, "input_channels") in (3, 4), "3 (RGB) or 4 (RGB-D)")
+    require(config, "input_channels", getattr(config, "input_channels") in (3, 4), "3 (RGB) or 4 (RGB-D)")
 
 
 def _types(config: object, **types: type) -> None:
     for name, kind in types.items():
-        _require(config, name, isinstance(getattr(config, name), kind), f"a {kind.__name__}")
-
-
-def _is_int(value: object) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and value == value
-
-
-def _int_tuple(value: object, low: int) -> bool:
-    return isinstance(value, tuple) and all(_is_int(v) and v >= low for v in value)
-
-
-def _require(config: object, name: str, ok: bool, expected: str) -> None:
-    if not ok:
-        raise ConfigError(f"{type(config).__name__}.{name} = {getattr(config, name)!r}: expected {expected}")
-
-
-def _counts(config: object, **minimum: int) -> None:
-    for name, low in minimum.items():
-        value = getattr(config, name)
-        _require(config, name, _is_int(value) and value >= low, f"an integer >= {low}")
-
-
-def _probability(config: object, name: str) -> None:
-    value = getattr(config, name)
-    _require(config, name, _is_number(value) and 0.0 <= value < 1.0, "a probability in [0, 1)")
+        require(config, name, isinstance(getattr(config, name), kind), f"a {kind.__name__}")
