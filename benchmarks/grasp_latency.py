@@ -13,10 +13,11 @@ stall the thread team (a p90 far above the median shows it).
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 import torch
+
+from timing import turns_ms
 
 from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
 from ssargsim.perception.grasping.inference import fold_batch_norm
@@ -31,19 +32,9 @@ MODELS = {
 
 def latency_ms(models: dict[tuple[str, str], torch.nn.Module], image: torch.Tensor, runs: int,
                warmup: int) -> dict[tuple[str, str], np.ndarray]:
-    """Wall-clock times (ms) of `runs` forward passes of each model after `warmup` untimed ones.
-
-    The models take turns, run by run, so that a busy spell of the machine hits them alike.
-    """
-    times: dict[tuple[str, str], list[float]] = {key: [] for key in models}
-    with torch.inference_mode():
-        for run in range(warmup + runs):
-            for key, model in models.items():
-                start = time.perf_counter()
-                model(image)
-                if run >= warmup:
-                    times[key].append(1e3 * (time.perf_counter() - start))
-    return {key: np.asarray(values) for key, values in times.items()}
+    """Wall-clock times (ms) of `runs` forward passes of each model after `warmup` untimed ones,
+    the models taking turns (`timing.turns_ms`)."""
+    return turns_ms({key: (lambda model=model: model(image)) for key, model in models.items()}, runs, warmup)
 
 
 def main() -> None:

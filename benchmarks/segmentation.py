@@ -8,7 +8,7 @@ Weights: shipped names (ssnet, maskrcnn) or files of `ssargsim train ssnet` / `s
 Latency: the first frame of the first data set, "frame" = the deployed path (the weights' window
 of the 1280x720 frame -> network input -> instances pasted back in frame px at the weights' score
 threshold, `SegmentationNetwork.segment`), "network" = the model alone on its input; median, 10th
-and 90th percentile (ms) of `latency_ms` (benchmarks/segmentation_latency.py), the models taking
+and 90th percentile (ms) of `turns_ms` (benchmarks/timing.py), the models taking
 turns, batch 1, --threads threads. Run it on an idle machine. Metrics: `evaluate_segmentation`
 on every part but train of each data set (per-image results and overlays under
 --out/<model>/<set>/). Writes --out/segmentation.md and segmentation.json. Paper (GraspNet-1Billion,
@@ -34,7 +34,7 @@ from ssargsim.provenance import provenance
 from ssargsim.training.segmentation_evaluation import SegEvalConfig, evaluate_segmentation, evaluation_parts
 
 sys.path.insert(0, str(Path(__file__).parent))
-from segmentation_latency import latency_ms  # noqa: E402
+from timing import turns_ms  # noqa: E402
 
 PAPER_MEAN_IOU = {"ssnet": 0.743, "maskrcnn": 0.718}
 """The paper's validation accuracy (mean IoU) on GraspNet-1Billion (Fig. 6)."""
@@ -104,7 +104,7 @@ def main() -> None:
                               network.window(width, height), network.config.detector)
         runs[kind, "frame"] = lambda network=network: len(network.segment(sample.rgb, sample.depth))
         runs[kind, "network"] = lambda network=network, image=image: len(network.detect(image)["scores"])
-    times = latency_ms(runs, args.runs, args.warmup)
+    times = turns_ms(runs, args.runs, args.warmup)
     names = [folder.name if [d.name for d in data].count(folder.name) == 1 else str(folder) for folder in data]
     results = {}
     for kind, network in networks.items():

@@ -17,11 +17,12 @@ threads. Run it on an idle machine: other processes on the same cores stall the 
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
 
 import numpy as np
 import torch
+
+from timing import turns_ms
 
 from ssargsim.perception.grasping.networks import count_parameters
 from ssargsim.perception.segmentation import (
@@ -35,19 +36,6 @@ MODELS = {
     ("Mask R-CNN R18", "RGB"): lambda: build_maskrcnn(MaskRCNNConfig(input_channels=3)),
     ("Mask R-CNN R18", "RGB-D"): lambda: build_maskrcnn(MaskRCNNConfig(input_channels=4)),
 }
-
-
-def latency_ms(runs: dict[tuple[str, ...], Callable[[], int]], count: int, warmup: int) -> dict[tuple[str, ...], np.ndarray]:
-    """Wall-clock times (ms) of `count` calls of each function after `warmup` untimed ones, taking turns."""
-    times: dict[tuple[str, ...], list[float]] = {key: [] for key in runs}
-    with torch.inference_mode():
-        for run in range(warmup + count):
-            for key, function in runs.items():
-                start = time.perf_counter()
-                function()
-                if run >= warmup:
-                    times[key].append(1e3 * (time.perf_counter() - start))
-    return {key: np.asarray(values) for key, values in times.items()}
 
 
 def main() -> None:
@@ -93,7 +81,7 @@ def main() -> None:
           f"median (ms) of {args.runs} after {args.warmup} warm-up runs")
     print(f"{'model':15s} {'input':6s} {'parameters':>11s} {'MB (fp32)':>10s} {'masks':>6s} {'stage':>8s} "
           f"{'median':>7s} {'p10':>7s} {'p90':>7s}")
-    for (name, channels, stage), times in latency_ms(runs, args.runs, args.warmup).items():
+    for (name, channels, stage), times in turns_ms(runs, args.runs, args.warmup).items():
         parameters = count_parameters(models[name, channels])
         p10, median, p90 = np.percentile(times, (10, 50, 90))
         print(f"{name:15s} {channels:6s} {parameters:11,d} {4 * parameters / 1e6:10.2f} "
