@@ -97,14 +97,14 @@ def test_resuming_from_a_checkpoint_gives_the_uninterrupted_weights(data, tmp_pa
     from ssargsim.training import argnet
 
     config = TrainConfig(channels=8, size=96, batch_size=2, steps=4, checkpoint_every=2, validate_every=4, seed=3)
-    saved = argnet._save
+    saved = argnet.save_atomic
 
-    def keep_step_two(path, state):
-        saved(path, state)
+    def keep_step_two(state, path):
+        saved(state, path)
         if state["step"] == 2:
             shutil.copy(path, tmp_path / "step2.pt")
 
-    monkeypatch.setattr(argnet, "_save", keep_step_two)
+    monkeypatch.setattr(argnet, "save_atomic", keep_step_two)
     train(data, tmp_path / "a", config, progress=False)
     resumed = tmp_path / "b"
     resumed.mkdir()

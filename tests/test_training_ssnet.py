@@ -103,14 +103,14 @@ def test_a_few_steps_reduce_the_loss_and_write_a_checkpoint(data, tmp_path, mode
 
 def test_resuming_from_a_checkpoint_gives_the_uninterrupted_weights(data, tmp_path, monkeypatch):
     config = tiny_config(steps=4, checkpoint_every=2, validate_every=2)
-    saved = ssnet._save
+    saved = ssnet.save_atomic
 
-    def keep_step_two(path, state):
-        saved(path, state)
+    def keep_step_two(state, path):
+        saved(state, path)
         if state["step"] == 2:
             shutil.copy(path, tmp_path / "step2.pt")
 
-    monkeypatch.setattr(ssnet, "_save", keep_step_two)
+    monkeypatch.setattr(ssnet, "save_atomic", keep_step_two)
     train(data, tmp_path / "a", config, progress=False)
     resumed = tmp_path / "b"
     resumed.mkdir()

@@ -67,7 +67,13 @@ def write_shipped(state: dict, records: Iterable[str], out: Path | str, metadata
                         for k, v in state["model"].items()}
     shipped["metadata"] = dict(metadata or {})
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    torch.save(shipped, tmp)
-    os.replace(tmp, out)
+    save_atomic(shipped, out)
     return out
+
+
+def save_atomic(obj: object, path: Path | str) -> None:
+    """torch.save through a temporary file and a rename: a kill leaves the previous file whole."""
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)

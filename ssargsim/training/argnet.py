@@ -18,7 +18,6 @@ ignores the running averages), only what inference uses.
 from __future__ import annotations
 
 import json
-import os
 import random
 import time
 from dataclasses import asdict
@@ -34,6 +33,8 @@ from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_samp
 from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, MissingDataError
 from ssargsim.training.config import TrainConfig
+from ssargsim.perception.weights_file import save_atomic
+from ssargsim.training.run_folder import record_data_and_command
 from ssargsim.perception.grasping.config import DecodeConfig, LossConfig
 from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.inputs import network_input
@@ -130,12 +131,6 @@ def recalibrate_batch_norm(model: nn.Module, dataset: JacquardImages, batch_size
     update_bn(batches, model)
 
 
-def _save(path: Path, state: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
-
-
 def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: bool = True,
           command: str | None = None) -> dict:
     """Trains (or resumes) on `data/train`, validating on `data/val`; returns the last log entry.
@@ -152,15 +147,10 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     if config_path.exists() and json.loads(config_path.read_text()) != asdict(config):
         raise ConfigError(f"{out} holds a training run with another configuration; resume it with the same one")
     config_path.write_text(json.dumps(asdict(config), indent=1))
-    card_path = data / "dataset.json"
-    card = json.loads(card_path.read_text()) if card_path.is_file() else None
-    (out / "data.json").write_text(json.dumps({"path": str(data.resolve()), "card": card}, indent=1))
+    card = record_data_and_command(out, data, command)
     scenes = (card or {}).get("config", {})  # the data's view is the network's (the paper's by default)
     record = network_record(config.network(), config.size, config.depth, scenes.get("view", "workspace"),
                             scenes.get("object_view_m"))
-    if command:
-        with (out / "commands.txt").open("a") as commands:
-            commands.write(command + "\n")
     torch.manual_seed(config.seed)
     random.seed(config.seed)
     model = build_network(config.network()).to(memory_format=torch.channels_last)
@@ -210,7 +200,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
             with (out / "log.jsonl").open("a") as log:
                 log.write(json.dumps(entry) + "\n")
         if step % config.checkpoint_every == 0 or step == config.steps:
-            _save(checkpoint, state())
+            save_atomic(state(), checkpoint)
             loader_rng = np.random.default_rng([config.seed, step])
     bar.close()
     if entry.get("step") != step and not finished_before:  # validate where this piece stopped
@@ -220,5 +210,5 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
                  "bn_recalibrated": True}
         with (out / "log.jsonl").open("a") as log:
             log.write(json.dumps(entry) + "\n")
-    _save(checkpoint, state() | {"bn_recalibrated": True})
+    save_atomic(state() | {"bn_recalibrated": True}, checkpoint)
     return entry | {"step": step}

@@ -23,7 +23,6 @@ recall@0.5 of `val_images` val frames in network-input px).
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -40,6 +39,8 @@ from ssargsim.perception.grasping.networks import count_parameters
 from ssargsim.perception.segmentation import Window, build_maskrcnn, build_ssnet, network_image, segmentation_loss
 from ssargsim.perception.segmentation.targets import network_targets
 from ssargsim.perception.segmentation.weights import network_record
+from ssargsim.perception.weights_file import save_atomic
+from ssargsim.training.run_folder import record_data_and_command
 from ssargsim.training.segmentation_config import RESUMABLE_CHANGES, SegTrainConfig
 from ssargsim.training.segmentation_metrics import ImagePrediction, matched_ious
 
@@ -137,12 +138,6 @@ def _optimiser(model: nn.Module, config: SegTrainConfig) -> torch.optim.Optimize
                               {"params": other, "weight_decay": 0.0}], lr=config.learning_rate)
 
 
-def _save(path: Path, state: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
-
-
 def _run_fields(config: SegTrainConfig) -> dict:
     """The configuration that fixes what a run learns (all but RESUMABLE_CHANGES), JSON-ready."""
     return {k: v for k, v in json.loads(json.dumps(asdict(config))).items() if k not in RESUMABLE_CHANGES}
@@ -164,12 +159,7 @@ def _prepare(data: Path, out: Path, config: SegTrainConfig, images: dict[str, in
                           "training, or use another --out")
     out.mkdir(parents=True, exist_ok=True)
     config_path.write_text(json.dumps(asdict(config), indent=1))
-    card = data / "dataset.json"
-    data_path.write_text(json.dumps({"path": str(data.resolve()), "images": images,
-                                     "card": json.loads(card.read_text()) if card.is_file() else None}, indent=1))
-    if command:
-        with (out / "commands.txt").open("a") as commands:
-            commands.write(command + "\n")
+    record_data_and_command(out, data, command, images=images)
 
 
 def train(data: Path, out: Path, config: SegTrainConfig = SegTrainConfig(), progress: bool = True,
@@ -252,12 +242,12 @@ def train(data: Path, out: Path, config: SegTrainConfig = SegTrainConfig(), prog
         if step % config.validate_every == 0 or step == config.steps:
             entry = log()
         if step % config.checkpoint_every == 0 or step == config.steps:
-            _save(checkpoint, state())
+            save_atomic(state(), checkpoint)
     bar.close()
     if step == first_step:  # nothing to do: the run had finished (a piece does at least one step)
         lines = (out / "log.jsonl").read_text().splitlines() if (out / "log.jsonl").is_file() else []
         return json.loads(lines[-1]) if lines else log()
     if entry.get("step") != step:  # the piece ended on its time limit: validate where it stopped
         entry = log()
-    _save(checkpoint, state())
+    save_atomic(state(), checkpoint)
     return entry
