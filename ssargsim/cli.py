@@ -58,6 +58,16 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _fraction(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text} must be a fraction in [0, 1] (0.5 for 50 %)")
+    return value
+
+
 def _out_dir(text: str) -> Path:
     """An output folder: it may exist (as a folder) or be created under a writable folder."""
     path = Path(text)
@@ -316,14 +326,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from ssargsim.planning.registry import planner_factory
 
     chosen = tables.profile(args.profile)
-    common = {"seed_offset": args.seed_offset, "workers": args.workers, "progress": not args.quiet}
+    common = {"seed_offset": args.seed_offset, "workers": args.workers, "progress": not args.quiet,
+              "scenario_file": args.scenarios}
     if args.bench_command == "table3":
         if args.planner and len(args.planner) != 1:
             raise SsargsimError(f"table3 runs one planner; got {args.planner}")
         planner = (args.planner or ["ss-argnet"])[0]
         planner_factory(planner)  # an unknown planner fails here, before --out is created
-        tables.write_table3(args.out, planner, chosen, **common)
+        rows = tables.write_table3(args.out, planner, chosen, **common)
         report, written = "table3.md", "table3.md, table3.csv, table3.json"
+        overall = rows["overall"]["completion_rate"]
     elif args.bench_command == "table4":
         planners = args.planner or list(tables.TABLE4_PLANNERS)
         for name in planners:
@@ -340,6 +352,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         report, written = "collision_ablation.md", "collision_ablation.md, collision_ablation.json"
     print((Path(args.out) / report).read_text())
     print(f"written {args.out}: {written}; run folders in {args.out}/runs/")
+    if args.bench_command == "table3" and args.fail_below is not None and overall < args.fail_below:
+        print(f"FAILED: overall C_R {100 * overall:.1f} % is below the floor --fail-below {args.fail_below}",
+              file=sys.stderr)
+        return 3
     return 0
 
 
@@ -541,9 +557,14 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--profile", choices=("quick", "paper"), default="quick",
                        help="quick: one round per group at its smallest count; paper: nine rounds per group")
         q.add_argument("--planner", action="append", help="planner(s) to run instead of the defaults (repeatable)")
+        q.add_argument("--scenarios", type=Path, metavar="FILE",
+                       help="a scenario file holding the groups (default: scenes/table3.toml)")
         q.add_argument("--seed-offset", type=_int_at_least(0), default=0,
                        help="shift every group's seed: 0 = the seeds the project was tuned on")
         q.add_argument("--workers", type=_int_at_least(1), default=1)
+        if name == "table3":
+            q.add_argument("--fail-below", type=_fraction, metavar="C_R",
+                           help="exit with status 3 when the overall C_R (a fraction) is below this floor (CI)")
         q.add_argument("--quiet", action="store_true", help="no progress bar")
         q.add_argument("--out", type=_out_dir, required=True)
         q.set_defaults(func=cmd_bench)

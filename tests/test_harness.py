@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ssargsim.bench.config import HarnessConfig
-from ssargsim.bench.harness import Rollouts, RunFolder, _observation, resolve_target, run_benchmark, run_round
+from ssargsim.bench.harness import Rollouts, RunFolder, make_observation, resolve_target, run_benchmark, run_round
 from ssargsim.control.config import ExecutorConfig
 from ssargsim.control.executor import Executor
 from ssargsim.errors import PrivilegeError, SsargsimError, UnknownPlannerError
@@ -235,7 +235,7 @@ def stacked_cell():
 
 def test_non_privileged_observations_hold_no_ground_truth(stacked_cell):
     scene, cell, capture = stacked_cell
-    observation = _observation(capture, cell, {o.id for o in scene.objects}, frozenset())
+    observation = make_observation(capture, cell, {o.id for o in scene.objects}, frozenset())
     assert observation.rgb.shape == (720, 1280, 3) and observation.depth.shape == (720, 1280)
     for name in ("segmentation", "ground_truth", "simulator"):
         with pytest.raises(PrivilegeError):
@@ -245,7 +245,7 @@ def test_non_privileged_observations_hold_no_ground_truth(stacked_cell):
 def test_oracle_targets_the_highest_object_and_fits_the_stroke(stacked_cell):
     scene, cell, capture = stacked_cell
     ids = {o.id for o in scene.objects}
-    observation = _observation(capture, cell, ids, frozenset({Privilege.GROUND_TRUTH}))
+    observation = make_observation(capture, cell, ids, frozenset({Privilege.GROUND_TRUTH}))
     grasps = make_planner("oracle-geometric").plan(observation)
     best = grasps[0]
     assert 0.0 < best.width <= 0.085
@@ -266,7 +266,7 @@ def test_a_rollout_leaves_the_cell_unchanged_and_predicts_the_attempt(stacked_ce
     scene, cell, capture = stacked_cell
     ids = {o.id for o in scene.objects}
     executor = Executor(cell)
-    grasp = make_planner("oracle-geometric").plan(_observation(capture, cell, ids, frozenset({Privilege.GROUND_TRUTH})))[0]
+    grasp = make_planner("oracle-geometric").plan(make_observation(capture, cell, ids, frozenset({Privilege.GROUND_TRUTH})))[0]
     before = mujoco.MjData(cell.model)
     mujoco.mj_copyData(before, cell.model, cell.data)
     predicted = Rollouts(cell, executor, capture, ids).try_grasp(grasp)

@@ -54,6 +54,19 @@ def test_a_tilted_surface_tilts_the_approach_along_its_normal():
     assert abs(grasp.rotation[:, 0] @ grasp.approach) < 1e-9  # the closing axis stays normal to it
 
 
+def test_the_target_mask_keeps_a_tilted_neighbour_out_of_the_normal():
+    depth = _plane(0.05)
+    depth[:, 104:] = _plane(0.05, 40.0)[:, 104:]  # a tilted neighbour from 4 px right of the centre
+    target = np.zeros(depth.shape, dtype=bool)
+    target[:, :104] = True
+    mixed = grasp_pose([100.0, 80.0], 0.0, 40.0, depth, K, T_BASE_CAMERA)
+    own = grasp_pose([100.0, 80.0], 0.0, 40.0, depth, K, T_BASE_CAMERA, target_mask=target)
+    assert math.degrees(math.acos(-mixed.approach[2])) > 5.0
+    np.testing.assert_allclose(own.approach, [0.0, 0.0, -1.0], atol=1e-9)
+    with pytest.raises(InputError, match="target_mask"):
+        grasp_pose([100.0, 80.0], 0.0, 40.0, depth, K, T_BASE_CAMERA, target_mask=target[:10])
+
+
 def test_steep_surfaces_are_clamped_to_max_tilt_and_4_dof_ignores_them():
     steep = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.05, 50.0), K, T_BASE_CAMERA)
     assert math.degrees(math.acos(-steep.approach[2])) == pytest.approx(30.0)

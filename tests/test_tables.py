@@ -4,6 +4,7 @@ paired difference."""
 import json
 from pathlib import Path
 
+import cv2
 import pytest
 
 from ssargsim.bench import tables
@@ -51,6 +52,48 @@ def test_the_quick_table3_runs_every_group_and_writes_the_three_files(tiny_file,
     assert (out / "table3.csv").read_text().count("\n") == 1 + len(rows)
     assert (out / "runs" / "oracle-geometric" / "rounds.jsonl").is_file()
     assert (out / "table3.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_the_cli_floor_passes_a_table3_at_or_above_it(tiny_file, tmp_path):
+    from ssargsim.cli import main
+
+    out = tmp_path / "pass"
+    args = ["bench", "table3", "--planner", "oracle-geometric", "--scenarios", str(tiny_file), "--quiet", "--out", str(out)]
+    assert main([*args, "--fail-below", "0.0"]) == 0
+    assert json.loads((out / "table3.json").read_text())["overall"]["completion_rate"] > 0.5
+
+
+def test_the_cli_floor_fails_a_table3_below_it(tmp_path, monkeypatch, capsys):
+    from ssargsim.cli import main
+
+    def measured(out, planner, chosen, **kwargs):
+        Path(out).mkdir(parents=True, exist_ok=True)
+        (Path(out) / "table3.md").write_text("a table\n")
+        return {"overall": {"completion_rate": 0.25}}
+
+    monkeypatch.setattr(tables, "write_table3", measured)
+    args = ["bench", "table3", "--planner", "oracle", "--out", str(tmp_path / "t3")]
+    assert main([*args, "--fail-below", "0.3"]) == 3
+    assert "25.0 % is below the floor" in capsys.readouterr().err
+    assert main([*args, "--fail-below", "0.25"]) == 0
+    with pytest.raises(SystemExit):
+        main([*args, "--fail-below", "50"])
+    assert "fraction in [0, 1]" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_cascade_planner_gets_a_panel_and_an_oracle_none(tiny_file, tmp_path):
+    from ssargsim.bench.panels import write_panel
+    from ssargsim.sim.objects import ObjectLibrary
+
+    scenario = tables.groups(["similar-stacked"], tables.profile("quick"), 0, tiny_file)[0]
+    library = ObjectLibrary.load()
+    path = write_panel(scenario, "ss-argnet-oracle-masks", library, tmp_path / "panel.png")
+    image = cv2.imread(str(path))
+    assert image.shape[0] == 240 and image.shape[1] >= 5 * 240  # RGB, masks, depth, quality, grasps, gripper
+    assert write_panel(scenario, "oracle", library, tmp_path / "oracle.png") is None
+    assert not (tmp_path / "oracle.png").exists()
 
 
 def _round(scenario: str, index: int, successes: int, attempts: int) -> RoundRecord:

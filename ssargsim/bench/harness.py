@@ -124,10 +124,11 @@ class Rollouts:
         return Outcome(outcome).value
 
 
-def _observation(
+def make_observation(
     capture: Capture, cell: Cell, remaining: Iterable[int], granted: frozenset[Privilege],
     simulator: Rollouts | None = None,
 ) -> Observation:
+    """What a planner sees of a capture: the sensors, and the ground truth / simulator it is granted."""
     truth = None
     if Privilege.GROUND_TRUTH in granted:
         poses = cell.object_poses()
@@ -216,7 +217,7 @@ def run_round(
             if recorder:
                 recorder.key_frame(cell.data, index, "before")
             simulator = Rollouts(cell, executor, capture, remaining) if Privilege.SIMULATOR in granted else None
-            observation = _observation(capture, cell, remaining, granted, simulator)
+            observation = make_observation(capture, cell, remaining, granted, simulator)
             t0 = time.perf_counter()
             grasps, planner_error = _plan(planner, observation)
             planning_time = time.perf_counter() - t0

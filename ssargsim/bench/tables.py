@@ -27,11 +27,13 @@ from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.figures import completion_bars
 from ssargsim.bench.harness import RunFolder, run_benchmark
 from ssargsim.bench.metrics import OVERALL
+from ssargsim.bench.panels import write_panel
 from ssargsim.bench.records import RoundRecord
 from ssargsim.errors import ConfigError
 from ssargsim.paths import SCENES_DIR
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
+from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import Scenario, load_scenario_file
 
 PROFILES = ("quick", "paper")
@@ -169,8 +171,9 @@ def _provenance(chosen: Profile, seed_offset: int, planners: Sequence[str]) -> d
 
 def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0, workers: int = 1,
                  config: HarnessConfig = HarnessConfig(), progress: bool = True,
-                 scenario_file: Path | None = None) -> dict[str, dict]:
-    """Runs Table III for one planner and writes table3.md, table3.csv, table3.json to `out`."""
+                 scenario_file: Path | None = None, panels: bool = True) -> dict[str, dict]:
+    """Runs Table III for one planner and writes table3.md, table3.csv, table3.json to `out`, the
+    bar chart table3.png and, for a planner with the cascade's stages, `panels/<group>.png`."""
     scenarios = groups(TABLE3_GROUPS, chosen, seed_offset, scenario_file)
     summary = run_planners([planner], scenarios, out, workers, config, progress)[planner]
     rows = table3_rows(summary)
@@ -181,6 +184,11 @@ def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0,
                                                 indent=1))
     completion_bars({planner: rows}, out / "table3.png", f"Table III, {planner} ({chosen.name} profile)",
                     {g: v[4] for g, v in PAPER_TABLE3.items()})
+    if panels:
+        library = ObjectLibrary.load()
+        for scenario in scenarios:
+            if write_panel(scenario, planner, library, out / "panels" / f"{scenario.name}.png", config) is None:
+                break  # the planner has no stages to show
     return rows
 
 

@@ -76,9 +76,9 @@ class PoseConfig:
 
     align_normal: bool = True
     """Approach along the surface normal (Eq. 13–14); False gives top-down (4-DoF) grasps."""
-    normal_radius: float = 0.015
+    normal_radius: float = 0.03
     """Points within this distance of the grasp point fit the normal."""
-    normal_window: int = 24
+    normal_window: int = 48
     """Half size (px) of the frame patch around the centre whose points may fit the normal."""
     depth_window: int = 2
     """Half size (px) of the window whose median valid depth is the centre's depth."""
@@ -118,6 +118,9 @@ class CascadeConfig:
     """Open the gripper fully instead of to the predicted width (ablation)."""
     pose: PoseConfig = field(default_factory=PoseConfig)
     """`PoseConfig(align_normal=False)` gives the top-down (4-DoF) ablation."""
+    normal_on_target: bool = True
+    """Fit the surface normal (Eq. 13–14) to the target's own masked points; False: to every
+    point near the grasp centre, neighbours and table included."""
     decode: DecodeConfig = field(default_factory=lambda: DecodeConfig(max_grasps=3, threshold=0.05))
     """Peaks per target and the lowest quality kept."""
     max_targets: int = 6
@@ -130,7 +133,7 @@ class CascadeConfig:
     """Pixel stride of the point cloud that measures the objects' heights."""
 
     def __post_init__(self) -> None:
-        for name in ("collision_free", "fixed_width"):
+        for name in ("collision_free", "fixed_width", "normal_on_target"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"CascadeConfig.{name} = {getattr(self, name)!r}; it must be True or False")
         for name in ("max_targets", "max_grasps", "min_mask_pixels", "height_stride"):

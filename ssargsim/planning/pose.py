@@ -6,7 +6,8 @@ An image grasp is a rectangle's centre (u, v) in frame pixels, its closing angle
     with T_base_camera (Eq. 16);
   * the surface normal there: the eigenvector of the smallest eigenvalue of the local point
     cloud's covariance, signed towards the camera (Eq. 13–14; `ssargsim.planning.pointcloud`),
-    tilted at most `max_tilt` from straight down;
+    tilted at most `max_tilt` from straight down; given the target's mask, the local cloud holds
+    the target's own points only (a neighbour or the table beside a small object would tilt it);
   * the rotation taking the gripper's approach axis z to minus the normal (Eq. 10–12), composed
     with the spin about it that lays the gripper's closing axis x on the image angle θ;
   * axis-angle through Rodrigues (Eq. 15, `Grasp.from_pose`), the width in metres from the
@@ -75,12 +76,13 @@ def gripper_rotation(approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
 def grasp_pose(
     centre_uv: np.ndarray, angle: float, opening_px: float, depth: np.ndarray, K: np.ndarray,
     T_base_camera: np.ndarray, config: PoseConfig = PoseConfig(), tip_depth: float = 0.0,
-    quality: float = 1.0, target: int | None = None,
+    quality: float = 1.0, target: int | None = None, target_mask: np.ndarray | None = None,
 ) -> Grasp:
     """The 7-DoF grasp (base frame, metres, radians) of an image grasp on a depth image (m).
 
     `tip_depth` is how far the fingertips reach beyond the TCP along the approach (m; see
-    `GripperCalibration.tip_depth_for_width`), used to keep them off the table.
+    `GripperCalibration.tip_depth_for_width`), used to keep them off the table. `target_mask`
+    (H, W bool, the depth image's shape) restricts the normal's points to the target's pixels.
     """
     centre_uv = np.asarray(centre_uv, dtype=float).reshape(2)
     z = centre_depth(depth, centre_uv, config.depth_window)
@@ -92,6 +94,10 @@ def grasp_pose(
     u, v = int(round(centre_uv[0])), int(round(centre_uv[1]))
     top, left = max(0, v - window), max(0, u - window)
     patch = depth[top : v + window + 1, left : u + window + 1]
+    if target_mask is not None:
+        if target_mask.shape != depth.shape:
+            raise InputError(f"target_mask {target_mask.shape} must have the depth image's shape {depth.shape}")
+        patch = np.where(target_mask[top : v + window + 1, left : u + window + 1], patch, 0.0)
     points = depth_to_points(patch, _shifted(K, left, top), T_base_camera).reshape(-1, 3)
     points = points[np.isfinite(points).all(axis=1)]
     approach = approach_direction(points, centre, camera, config)

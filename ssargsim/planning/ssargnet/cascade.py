@@ -107,7 +107,8 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
             opening = GRIPPER_MAX_WIDTH if config.fixed_width else None
             try:
                 grasp = grasp_pose(centre, float(angle), float(width) * view.scale, frame.depth, frame.K,
-                                   frame.T_base_camera, config.pose, tip_depth=tip_depth, quality=float(quality))
+                                   frame.T_base_camera, config.pose, tip_depth=tip_depth, quality=float(quality),
+                                   target_mask=mask if config.normal_on_target else None)
             except GeometryError:
                 continue  # no depth under the peak: the next peak
             if opening is not None:
