@@ -360,28 +360,28 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """A quick, visible benchmark: the oracle clears one adjacent and one stacked round."""
+    """A quick, visible benchmark: the quick Table III profile (every group, one round), with panels,
+    a bar chart and episode videos, and the pictures of one stacked pile."""
+    from ssargsim.bench import tables
     from ssargsim.bench.config import HarnessConfig
-    from ssargsim.bench.harness import run_benchmark
     from ssargsim.planning.registry import planner_factory
     from ssargsim.sim.scenario import load_scenario
     from ssargsim.sim.scenes import build_cell, generate_scene
     from ssargsim.sim.snapshot import write_scene_snapshot
 
-    scenarios = [replace(load_scenario(name), counts=(8,)) for name in ("similar-adjacent", "similar-stacked")]
     planner_factory(args.planner)  # an unknown planner fails here, before --out is created
     library = _library()
-    scene = generate_scene(scenarios[1], 0, library)
+    scene = generate_scene(replace(load_scenario("similar-stacked"), counts=(8,)), 0, library)
     write_scene_snapshot(
         scene, build_cell(scene, library), args.out / "scene", seeding.rng(Stream.SNAPSHOT, scene.seed, scene.round)
     )
     print(f"scene pictures in {args.out / 'scene'}")
-    summary = run_benchmark(
-        scenarios, args.planner, args.out / "run", rounds=1, workers=1, config=replace(HarnessConfig(), video=True),
-    )
-    print(summary["table"])
-    print(f"episode videos and key frames in {args.out / 'run' / 'videos'}; "
-          f"metrics in {args.out / 'run' / 'summary.json'}")
+    report = args.out / "table3"
+    rows = tables.write_table3(report, args.planner, tables.profile("quick"), config=replace(HarnessConfig(), video=True))
+    print((report / "table3.md").read_text())
+    print(f"the report: {report}/table3.md (.csv, .json), the bar chart {report}/table3.png, panels in "
+          f"{report}/panels/, episode videos in {report}/runs/{args.planner}/videos/; "
+          f"overall C_R {100 * rows['overall']['completion_rate']:.1f} %")
     return 0
 
 

@@ -268,5 +268,9 @@ def test_response_times_come_from_the_planners_stage_times() -> None:
     assert summary["response_time_median_s"] == pytest.approx(float(np.median(responses)))
     assert summary["response_time_p95_s"] == pytest.approx(float(np.percentile(responses, 95)))
     assert summary["response_stage_share"]["grasp"] == pytest.approx(0.1 * len(timed) / sum(responses))
+    clocked = [replace(a, capture_time_s=0.2, planning_time_s=0.3 + 0.1 * k, execution_time_s=0.4)
+               for k, a in enumerate(attempts)]
+    cycles = [0.9 + 0.1 * k for k, a in enumerate(attempts) if a.executed]
+    assert summarize(clocked, rounds)["cycle_time_median_s"] == pytest.approx(float(np.median(cycles)))
     untimed = summarize(attempts, rounds)
     assert untimed["response_time_median_s"] is None and untimed["response_stage_share"] == {}

@@ -150,6 +150,7 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "mean_execution_time_s": _mean([a.execution_time_s for a in executed]),
         "response_time_median_s": _percentile(response, 50),
         "response_time_p95_s": _percentile(response, 95),
+        "cycle_time_median_s": _percentile([a.capture_time_s + a.planning_time_s + a.execution_time_s for a in executed], 50),
         "response_stage_share": {stage: _ratio(sum(a.response_timing_s.get(stage, 0.0) for a in timed), sum(response))
                                  for stage in sorted({k for a in timed for k in a.response_timing_s} - {"response"})},
     }

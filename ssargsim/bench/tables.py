@@ -130,8 +130,9 @@ def table3_rows(summary: dict, order: Sequence[str] = TABLE3_GROUPS) -> dict[str
 def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_offset: int) -> str:
     """Table III laid out as the paper's, our columns and then the paper's."""
     header = ("| Objects / Scene | Scenes | N_O | SG+FG | FG | C_R [95 % cluster bootstrap] | DR | Lost | "
-              "Collisions / attempt | Disturbance (mm) | Response median / p95 (s) | paper: scenes, N_O, SG+FG, FG, C_R |")
-    lines = [header, "|" + "|".join(["---"] + ["---:"] * 11) + "|"]
+              "Collisions / attempt | Disturbance (mm) | Response median / p95 (s) | Cycle median (s) | "
+              "paper: scenes, N_O, SG+FG, FG, C_R |")
+    lines = [header, "|" + "|".join(["---"] + ["---:"] * 12) + "|"]
     for name, s in rows.items():
         paper = PAPER_TABLE3.get(name)
         paper_cell = "" if paper is None else f"{paper[0]}, {paper[1]}, {paper[2]}, {paper[3]}, {100 * paper[4]:.1f} %"
@@ -141,11 +142,13 @@ def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_o
             f"| {name} | {s['rounds']} | {s['n_objects']} | {s['attempts']} | {s['failures']} | "
             f"{_cell(s, 'completion_rate')} {_interval(s)} | {_cell(s, 'declutter_rate')} | {s['lost']} | "
             f"{_cell(s, 'collisions_per_attempt', 2, 1.0, '')} | {_cell(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
-            f"{response} | {paper_cell} |")
+            f"{response} | {_cell(s, 'cycle_time_median_s', 2, 1.0, '')} | {paper_cell} |")
     privileged = any(s.get("privileged") for s in rows.values())
     return (f"# Table III — `{planner}`{' (PRIVILEGED)' if privileged else ''}, profile `{chosen.name}`, "
             f"seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n\nC_R = SG/(SG+FG): successful grasps over "
-            "attempts. The paper's values are its real-robot results (Table III), shown for comparison only.\n")
+            "attempts. Cycle: the wall time of capture + planning + execution (IK and physics) of an executed "
+            "attempt on this CPU; the robot's simulated motion is not in it. The paper's values are its real-robot "
+            "results (Table III), shown for comparison only.\n")
 
 
 def _csv(rows: list[dict[str, Any]]) -> str:
@@ -162,7 +165,8 @@ def _csv_row(group: str, s: dict[str, Any], **extra: Any) -> dict[str, Any]:
             "completion_rate_ci95_low": s["completion_rate_ci95"][0], "completion_rate_ci95_high": s["completion_rate_ci95"][1],
             "declutter_rate": s["declutter_rate"], "lost": s["lost"], "collisions_per_attempt": s["collisions_per_attempt"],
             "mean_disturbance_m": s["mean_disturbance_m"], "response_time_median_s": s.get("response_time_median_s"),
-            "response_time_p95_s": s.get("response_time_p95_s"), "privileged": s["privileged"]}
+            "response_time_p95_s": s.get("response_time_p95_s"), "cycle_time_median_s": s.get("cycle_time_median_s"),
+            "privileged": s["privileged"]}
 
 
 def _provenance(chosen: Profile, seed_offset: int, planners: Sequence[str]) -> dict[str, Any]:
