@@ -30,30 +30,24 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import mujoco
-import numpy as np
 from tqdm import tqdm
 
-from ssargsim import seeding
 from ssargsim.bench import metrics
 from ssargsim.bench.config import HarnessConfig
+from ssargsim.bench.episode import ClearingEpisode, resolve_target
 from ssargsim.provenance import provenance
 from ssargsim.bench.records import AttemptRecord, RoundRecord
-from ssargsim.bench.video import RoundRecorder
-from ssargsim.control.executor import ExecutionResult, Executor
+from ssargsim.control.executor import Executor
 from ssargsim.errors import PrivilegeError, SsargsimError
-from ssargsim.geometry import transform_points
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, GroundTruth, Observation, Privilege
 from ssargsim.planning.registry import make_planner, planner_factory, privileges
-from ssargsim.seeding import Stream
-from ssargsim.sim.camera import CameraRig, Capture
+from ssargsim.sim.camera import Capture
 from ssargsim.sim.cell import Cell
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import Scenario
-from ssargsim.sim.scenes import build_cell, generate_scene
-from ssargsim.sim.settle import settle
 
 
 @dataclass(frozen=True)
@@ -68,26 +62,6 @@ def planner_context(config: HarnessConfig) -> PlannerContext:
         cell=config.cell, opening_margin=config.executor.width_margin,
         pregrasp_distance=config.executor.pregrasp_distance,
     )
-
-
-def resolve_target(grasp: Grasp, capture: Capture, remaining: Iterable[int], window: int = 15) -> int | None:
-    """The object a grasp is aimed at, from ground truth: the most frequent remaining object id
-    in a `window`-pixel square of the segmentation around the TCP's projection; None if none.
-
-    Used for every planner; `grasp.target` is ignored.
-    """
-    remaining = set(remaining)
-    T_camera_base = np.linalg.inv(capture.T_base_camera)
-    p = transform_points(T_camera_base, np.asarray(grasp.position, dtype=float)[None, :])[0]
-    if p[2] <= 0:
-        return None
-    u = int(round(capture.K[0, 0] * p[0] / p[2] + capture.K[0, 2]))
-    v = int(round(capture.K[1, 1] * p[1] / p[2] + capture.K[1, 2]))
-    h, w = capture.segmentation.shape
-    patch = capture.segmentation[max(0, v - window) : min(h, v + window + 1), max(0, u - window) : min(w, u + window + 1)]
-    ids, counts = np.unique(patch, return_counts=True)
-    keep = [(int(c), int(i)) for i, c in zip(ids, counts) if int(i) in remaining]
-    return max(keep)[1] if keep else None
 
 
 def _timing(grasps: object) -> dict[str, float]:
@@ -161,16 +135,6 @@ def _plan(planner: object, observation: Observation) -> tuple[list[Grasp], str |
     return list(grasps), None
 
 
-def _lost_now(cell: Cell, ids: Iterable[int], config: HarnessConfig) -> set[int]:
-    """Objects among `ids` now outside the work area (+ margin) or fallen off the table."""
-    com = cell.data.xipos[cell.object_body_ids]
-    cfg = config.executor
-    return {
-        k for k in ids
-        if com[k - 1, 2] < cfg.lost_height or not cell.in_workspace(com[k - 1], cfg.workspace_margin)
-    }
-
-
 def run_round(
     scenario: Scenario,
     round_index: int,
@@ -182,127 +146,30 @@ def run_round(
     video_dir: Path | None = None,
 ) -> RoundResult:
     """Generates round `round_index`, clears it with the planner, and returns its records."""
-    start = time.perf_counter()
-    library = library or ObjectLibrary.load(extra_roots=[Path(p) for p in scenario.extra_objects])
-    scene = generate_scene(scenario, round_index, library, seed=seed, cell_config=config.cell, config=config.generation)
-    generation_time = time.perf_counter() - start
     planner = make_planner(planner_name, planner_context(config))
     granted = privileges(planner)
     privileged = bool(granted)
-    cell = build_cell(scene, library, config.cell)
-    rig = CameraRig(cell.model, cell.camera_id, config.cell.camera, cell.geom_object_id)
-    executor = Executor(cell, config.executor)
-    recorder = RoundRecorder(cell, video_dir, f"{scenario.name}_r{round_index:02d}", config) if video_dir else None
-    names = {o.id: o.name for o in scene.objects}
-    remaining = set(names)
-    lost: set[int] = set()
-    binned: set[int] = set()
-    attempts: list[AttemptRecord] = []
-    budget = scenario.attempt_budget_factor * len(names)
-    consecutive_failures, end_reason = 0, "budget"
-    try:
-        while True:
-            if not remaining:
-                end_reason = "cleared" if not lost else "no_objects_in_play"
-                break
-            if len(attempts) >= budget:
-                break
-            if scenario.consecutive_failure_limit and consecutive_failures >= scenario.consecutive_failure_limit:
-                end_reason = "consecutive_failures"
-                break
-            index = len(attempts)
-            t0 = time.perf_counter()
-            capture = rig.capture(cell.data, seeding.rng(Stream.CAPTURE, seed, round_index, index))
-            capture_time = time.perf_counter() - t0
-            if recorder:
-                recorder.key_frame(cell.data, index, "before")
-            simulator = Rollouts(cell, executor, capture, remaining) if Privilege.SIMULATOR in granted else None
-            observation = make_observation(capture, cell, remaining, granted, simulator)
+    with ClearingEpisode(scenario, round_index, seed, config, library, video_dir) as episode:
+        while (end_reason := episode.end_reason()) is None:
+            capture, capture_time = episode.capture()
+            simulator = (Rollouts(episode.cell, episode.executor, capture, episode.remaining)
+                         if Privilege.SIMULATOR in granted else None)
+            observation = make_observation(capture, episode.cell, episode.remaining, granted, simulator)
             t0 = time.perf_counter()
             grasps, planner_error = _plan(planner, observation)
             planning_time = time.perf_counter() - t0
-
-            result: ExecutionResult | None = None
-            grasp: Grasp | None = None
-            target: int | None = None
-            tried = skipped = 0
-            execution_time = ik_time = 0.0
-            for grasp in grasps[: config.max_candidates]:
-                tried += 1
-                target = resolve_target(grasp, capture, remaining)
-                result = executor.execute(grasp, target, frame_callback=recorder.frame_callback(index) if recorder else None)
-                execution_time += result.execution_time_s
-                ik_time += result.ik_time_s
-                if result.outcome != Outcome.UNREACHABLE:
-                    break
-                skipped += 1
-            if result is None:
-                outcome = Outcome.NO_GRASP
-            else:
-                outcome = Outcome(result.outcome)
-            executed = outcome not in (Outcome.NO_GRASP, Outcome.UNREACHABLE)
-            new_bin = set(result.in_bin) & remaining if executed else set()
-            new_lost = set(result.lost) & remaining if executed else set()
-            settled, settle_time = True, 0.0
-            if outcome is Outcome.PHYSICS_ERROR:
-                executor.recover()
-            elif executed:
-                settling = settle(cell, config.settle, objects=remaining - new_bin - new_lost)
-                settle_time, settled = settling.sim_time_s, settling.settled
-                new_lost |= _lost_now(cell, remaining - new_bin - new_lost, config)
-            remaining -= new_bin | new_lost
-            lost |= new_lost
-            binned |= new_bin
-            displacement = {}
-            if executed and result.displacement_m:
-                displacement = {k: v for k, v in result.displacement_m.items() if k in remaining and k != target}
-            disturbance = None if outcome is Outcome.PHYSICS_ERROR else (
-                float(np.mean(list(displacement.values()))) if displacement else 0.0
-            )
-            record = AttemptRecord(
-                scenario=scenario.name, round=round_index, seed=seed, attempt=index, planner=planner_name,
-                privileged=privileged, outcome=outcome,
-                target=target if executed else None, target_name=names.get(target) if executed else None,
-                grasp=grasp.to_dict() if grasp is not None else None,
-                candidates=len(grasps), candidates_tried=tried, candidates_skipped=skipped,
-                planner_error=planner_error, error=result.error if result is not None else None,
-                lifted=tuple(result.lifted) if executed else (), binned=tuple(sorted(new_bin)),
-                lost=tuple(sorted(new_lost)),
-                collisions=result.collisions if executed else 0,
-                collided=tuple(result.collided) if executed else (),
-                table_contact=bool(result.table_contact) if executed else False,
-                displacement_m=displacement, disturbance_m=disturbance, remaining=len(remaining),
-                settled=settled, settle_time_s=settle_time, sim_time_s=result.sim_time_s if executed else 0.0,
-                capture_time_s=capture_time, planning_time_s=planning_time, ik_time_s=ik_time,
-                execution_time_s=execution_time, response_timing_s=_timing(grasps),
-            )
-            attempts.append(record)
+            record = episode.attempt(grasps, capture, planner=planner_name, privileged=privileged,
+                                     planner_error=planner_error, capture_time_s=capture_time,
+                                     planning_time_s=planning_time, response_timing_s=_timing(grasps))
             if hasattr(planner, "feedback"):
                 planner.feedback(Feedback(
-                    attempt=index, grasp=grasp if executed else None, success=outcome is Outcome.SUCCESS,
+                    attempt=record.attempt, grasp=grasps[record.candidates_tried - 1] if record.executed else None,
+                    success=record.outcome is Outcome.SUCCESS,
                     record=json.loads(record.to_json()) if Privilege.GROUND_TRUTH in granted else None,
                 ))
             if on_attempt:
                 on_attempt(record)
-            consecutive_failures = 0 if outcome is Outcome.SUCCESS else consecutive_failures + 1
-            if outcome is Outcome.PHYSICS_ERROR:
-                end_reason = "physics_error"
-                break
-    finally:
-        rig.close()
-        if recorder:
-            recorder.close()
-    round_record = RoundRecord(
-        scenario=scenario.name, round=round_index, seed=seed, planner=planner_name, privileged=privileged,
-        arrangement=scenario.arrangement, n_objects=len(names), objects=tuple(names[k] for k in sorted(names)),
-        attempts=len(attempts), successes=sum(a.outcome is Outcome.SUCCESS for a in attempts),
-        binned=tuple(sorted(binned)), lost=tuple(sorted(lost)), remaining=tuple(sorted(remaining)),
-        cleared=len(binned) == len(names), end_reason=end_reason,
-        unsettled_attempts=sum(not a.settled for a in attempts), scene_tries=scene.tries,
-        scene={"stats": scene.stats, "graspable_poses": scene.graspable_poses, "friction_scale": scene.friction_scale},
-        generation_time_s=generation_time, wall_time_s=time.perf_counter() - start,
-    )
-    return RoundResult(attempts, round_record)
+        return RoundResult(episode.attempts, episode.round_record(planner_name, privileged, end_reason))
 
 
 def _round_job(args: tuple) -> RoundResult:

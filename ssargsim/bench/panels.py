@@ -18,7 +18,8 @@ import numpy as np
 from ssargsim import seeding
 from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.frame_plan import draw_grasps
-from ssargsim.bench.harness import make_observation, planner_context, resolve_target
+from ssargsim.bench.episode import resolve_target
+from ssargsim.bench.harness import make_observation, planner_context
 from ssargsim.control.executor import Executor
 from ssargsim.datasets.files import write_image
 from ssargsim.perception.segmentation.drawing import draw_instances, side_by_side
