@@ -68,6 +68,13 @@ def _fraction(text: str) -> float:
     return value
 
 
+def _executor_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--executor", choices=("local", "ray"), default="local",
+                        help="local: this process or --workers processes; ray: Ray tasks (pip install 'ssargsim[ray]')")
+    parser.add_argument("--ray-address", metavar="ADDR",
+                        help="join the Ray cluster at ADDR (e.g. 10.0.0.1:6379); default: a local instance of --workers CPUs")
+
+
 def _out_dir(text: str) -> Path:
     """An output folder: it may exist (as a folder) or be created under a writable folder."""
     path = Path(text)
@@ -314,6 +321,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     summary = run_benchmark(
         scenarios, args.planner, args.out, rounds=args.rounds, seed=args.seed, workers=args.workers,
         config=replace(HarnessConfig(), video=args.video), progress=not args.quiet,
+        executor=args.executor, ray_address=args.ray_address,
     )
     print(summary["table"])
     print(f"results in {args.out}: attempts.jsonl, rounds.jsonl, summary.json, run.json")
@@ -327,7 +335,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     chosen = tables.profile(args.profile)
     common = {"seed_offset": args.seed_offset, "workers": args.workers, "progress": not args.quiet,
-              "scenario_file": args.scenarios}
+              "scenario_file": args.scenarios, "executor": args.executor, "ray_address": args.ray_address}
     if args.bench_command == "table3":
         if args.planner and len(args.planner) != 1:
             raise SsargsimError(f"table3 runs one planner; got {args.planner}")
@@ -416,6 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="rounds per scenario (default: the scenario's)")
     p.add_argument("--seed", type=_int_at_least(0), default=None)
     p.add_argument("--workers", type=_int_at_least(1), default=1)
+    _executor_arguments(p)
     p.add_argument("--friction-scale", type=_positive_float, default=None, help=friction_help)
     p.add_argument("--video", action="store_true", help="write an H.264 MP4 per round and key frames")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -562,6 +571,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--seed-offset", type=_int_at_least(0), default=0,
                        help="shift every group's seed: 0 = the seeds the project was tuned on")
         q.add_argument("--workers", type=_int_at_least(1), default=1)
+        _executor_arguments(q)
         if name == "table3":
             q.add_argument("--fail-below", type=_fraction, metavar="C_R",
                            help="exit with status 3 when the overall C_R (a fraction) is below this floor (CI)")

@@ -34,6 +34,7 @@ from tqdm import tqdm
 
 from ssargsim.bench import metrics
 from ssargsim.bench.config import HarnessConfig
+from ssargsim.bench.distributed import EXECUTORS, import_ray, ray_rounds
 from ssargsim.bench.episode import ClearingEpisode, resolve_target
 from ssargsim.provenance import provenance
 from ssargsim.bench.records import AttemptRecord, RoundRecord
@@ -264,10 +265,20 @@ def run_benchmark(
     workers: int = 1,
     config: HarnessConfig = HarnessConfig(),
     progress: bool = True,
+    executor: str = "local",
+    ray_address: str | None = None,
 ) -> dict:
-    """Runs (or resumes) every round of the scenarios with one planner; returns the summary."""
+    """Runs (or resumes) every round of the scenarios with one planner; returns the summary.
+
+    `executor`: `local` (this process, or a pool of `workers` processes) or `ray` (Ray tasks on a
+    local instance of `workers` CPUs, or on the cluster at `ray_address`; `ssargsim.bench.distributed`).
+    """
     if workers < 1:
         raise SsargsimError(f"workers must be >= 1, got {workers}")
+    if executor not in EXECUTORS:
+        raise SsargsimError(f"executor {executor!r}: use one of {EXECUTORS}")
+    if executor == "ray":
+        import_ray()  # fail before any file is written
     if rounds is not None and rounds < 1:
         raise SsargsimError(f"rounds must be >= 1, got {rounds}")
     if seed is not None and seed < 0:
@@ -304,7 +315,8 @@ def run_benchmark(
         commits = previous.get("commits", [])
     if now["git"] not in commits:
         commits.append(now["git"])
-    run_path.write_text(json.dumps({"config": run_config, "commits": commits, **now, "workers": workers}, indent=1))
+    run_path.write_text(json.dumps({"config": run_config, "commits": commits, **now, "workers": workers,
+                                       "executor": executor, "ray_address": ray_address}, indent=1))
     folder.drop_unfinished()
     done = {r.key for r in folder.finished_rounds()}
     pending = [job for job in jobs if (job[0].name, job[1]) not in done]
@@ -328,7 +340,15 @@ def run_benchmark(
         bar.set_postfix(attempts=n_attempts, last=record.outcome.value)
 
     try:
-        if workers <= 1:
+        if executor == "ray":
+            from ssargsim.perception.weights_file import weights_dir  # torch: only for the bundle's folder
+
+            args = [(s, k, sd, planner_name, config, video_dir) for s, k, sd in pending]
+            for result in ray_rounds(args, workers, ray_address, weights_dir()):
+                n_attempts += len(result.attempts)
+                bar.set_postfix(attempts=n_attempts)
+                finish(result, stream_attempts=False)
+        elif workers <= 1:
             for scenario, k, round_seed in pending:
                 bar.set_description(f"{planner_name} {scenario.name} r{k}")
                 finish(run_round(scenario, k, round_seed, planner_name, config, on_attempt=on_attempt,

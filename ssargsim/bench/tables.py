@@ -103,9 +103,12 @@ def groups(names: Sequence[str], chosen: Profile, seed_offset: int = 0, file: Pa
 
 
 def run_planners(planners: Sequence[str], scenarios: list[Scenario], out: Path, workers: int,
-                 config: HarnessConfig = HarnessConfig(), progress: bool = True) -> dict[str, dict]:
-    """Runs (or resumes) each planner on the scenarios in `out/runs/<planner>`; their summaries."""
-    return {p: run_benchmark(scenarios, p, Path(out) / "runs" / p, workers=workers, config=config, progress=progress)
+                 config: HarnessConfig = HarnessConfig(), progress: bool = True, executor: str = "local",
+                 ray_address: str | None = None) -> dict[str, dict]:
+    """Runs (or resumes) each planner on the scenarios in `out/runs/<planner>`; their summaries.
+    `executor` and `ray_address` as in `run_benchmark`."""
+    return {p: run_benchmark(scenarios, p, Path(out) / "runs" / p, workers=workers, config=config, progress=progress,
+                             executor=executor, ray_address=ray_address)
             for p in planners}
 
 
@@ -175,11 +178,12 @@ def _provenance(chosen: Profile, seed_offset: int, planners: Sequence[str]) -> d
 
 def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0, workers: int = 1,
                  config: HarnessConfig = HarnessConfig(), progress: bool = True,
-                 scenario_file: Path | None = None, panels: bool = True) -> dict[str, dict]:
+                 scenario_file: Path | None = None, panels: bool = True, executor: str = "local",
+                 ray_address: str | None = None) -> dict[str, dict]:
     """Runs Table III for one planner and writes table3.md, table3.csv, table3.json to `out`, the
     bar chart table3.png and, for a planner with the cascade's stages, `panels/<group>.png`."""
     scenarios = groups(TABLE3_GROUPS, chosen, seed_offset, scenario_file)
-    summary = run_planners([planner], scenarios, out, workers, config, progress)[planner]
+    summary = run_planners([planner], scenarios, out, workers, config, progress, executor, ray_address)[planner]
     rows = table3_rows(summary)
     out = Path(out)
     (out / "table3.md").write_text(table3_markdown(rows, planner, chosen, seed_offset))
@@ -213,10 +217,11 @@ def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_o
 
 def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offset: int = 0, workers: int = 1,
                  config: HarnessConfig = HarnessConfig(), progress: bool = True,
-                 scenario_file: Path | None = None) -> dict[str, dict[str, dict]]:
+                 scenario_file: Path | None = None, executor: str = "local",
+                 ray_address: str | None = None) -> dict[str, dict[str, dict]]:
     """Runs every planner on Table IV's groups; writes table4.md, table4.csv, table4.json."""
     scenarios = groups(TABLE4_GROUPS, chosen, seed_offset, scenario_file)
-    summaries = run_planners(planners, scenarios, out, workers, config, progress)
+    summaries = run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
     results = {p: {g: s for g, s in table3_rows(summary, TABLE4_GROUPS).items() if g != OVERALL}
                for p, summary in summaries.items()}
     out = Path(out)
@@ -252,10 +257,11 @@ def paired_difference(with_rounds: Sequence[RoundRecord], without_rounds: Sequen
 def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, workers: int = 1,
                              planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf"),
                              config: HarnessConfig = HarnessConfig(), progress: bool = True,
-                             scenario_file: Path | None = None) -> dict[str, Any]:
+                             scenario_file: Path | None = None, executor: str = "local",
+                             ray_address: str | None = None) -> dict[str, Any]:
     """With and without the collision-free strategy on the stacked groups: collision_ablation.md/.json."""
     scenarios = groups(STACKED_GROUPS, chosen, seed_offset, scenario_file)
-    summaries = run_planners(planners, scenarios, out, workers, config, progress)
+    summaries = run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
     rounds = {p: RunFolder(Path(out) / "runs" / p).finished_rounds() for p in planners}
     paired = paired_difference(rounds[planners[0]], rounds[planners[1]])
     lines = ["| Planner | group | C_R [95 %] | Collisions / attempt | Attempts with a collision | Disturbance (mm) |",

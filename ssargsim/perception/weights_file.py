@@ -26,8 +26,9 @@ _FULL_PRECISION = ("running_mean", "running_var")
 
 
 def weights_dir() -> Path:
-    """The folder of the shipped weights (`<name>.pt`, each with a model card `<name>.md`)."""
-    return ASSETS_DIR / "weights"
+    """The folder of the shipped weights (`<name>.pt`, each with a model card `<name>.md`):
+    `SSARGSIM_WEIGHTS_DIR`, else the repository's assets/weights."""
+    return Path(os.environ.get("SSARGSIM_WEIGHTS_DIR", ASSETS_DIR / "weights"))
 
 
 def resolve_shipped(text: str, shipped: tuple[str, ...], default: str, trainer: str) -> Path:
