@@ -22,9 +22,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from ssargsim.bench.distributed import import_ray
 from ssargsim.bench.harness import RunFolder, run_benchmark
 from ssargsim.bench.tables import TABLE4_GROUPS, TABLE4_PLANNERS, groups, profile
+from ssargsim.parallel import import_ray
 
 
 def _attempts(folder: Path) -> list[tuple]:

@@ -159,7 +159,8 @@ def cmd_data_grasps(args: argparse.Namespace) -> int:
 
     config = GraspSceneConfig(view=args.view, object_view_m=args.object_view_m)
     card = write_grasp_dataset(Path(args.out), args.objects, args.n, seed=args.seed, config=config,
-                               progress=not args.quiet)
+                               progress=not args.quiet, executor=args.executor, workers=args.workers,
+                               ray_address=args.ray_address)
     parts = ", ".join(f"{part} {count} samples ({len(card['parts'][part])} objects)" for part, count in card["samples"].items())
     print(f"{args.out}: {parts}; data card in {args.out}/dataset.json")
     return 0
@@ -170,7 +171,8 @@ def cmd_data_segmentation(args: argparse.Namespace) -> int:
     from ssargsim.datasets.segmentation_dataset import write_segmentation_dataset
 
     run = write_segmentation_dataset(Path(args.out), args.objects, args.arrangement, args.n, seed=args.seed,
-                                     progress=not args.quiet)
+                                     progress=not args.quiet, executor=args.executor, workers=args.workers,
+                                     ray_address=args.ray_address)
     images = ", ".join(f"{part} {count} images" for part, count in run.card["images"].items())
     pace = f", {run.seconds / run.new_scenes:.1f} s a scene" if run.new_scenes else ""
     print(f"{args.out}: {images} ({run.new_scenes} new scenes in {run.seconds:.0f} s{pace}); COCO files in "
@@ -367,6 +369,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    """A static HTML report of run and bench folders (ssargsim.bench.report)."""
+    from ssargsim.bench.report import ReportConfig, write_report
+
+    config = ReportConfig() if args.max_attempts is None else ReportConfig(max_attempts_per_group=args.max_attempts)
+    index = write_report([Path(p) for p in args.inputs], args.out, config)
+    print(f"wrote {index} and its images and videos in {index.parent / 'media'}; open it in a browser")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """A quick, visible benchmark: the quick Table III profile (every group, one round), with panels,
     a bar chart and episode videos, and the pictures of one stacked pile."""
@@ -443,6 +455,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "--object-view-m around each target")
     q.add_argument("--object-view-m", type=_positive_float, default=0.25, help="side of the object view (m)")
     q.add_argument("--seed", type=_int_at_least(0), default=0)
+    q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
+    _executor_arguments(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_data_grasps)
@@ -452,6 +466,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--arrangement", choices=("adjacent", "stacked", "mixed"), default="mixed")
     q.add_argument("--n", type=_int_at_least(1), required=True, help="images to write (at least), one a scene")
     q.add_argument("--seed", type=_int_at_least(0), default=0)
+    q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
+    _executor_arguments(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_data_segmentation)
@@ -578,6 +594,15 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--quiet", action="store_true", help="no progress bar")
         q.add_argument("--out", type=_out_dir, required=True)
         q.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("report", help="a static HTML report (provenance, tables, charts, attempt gallery) of run "
+                                      "and bench folders")
+    p.add_argument("inputs", nargs="+", metavar="RUN_OR_BENCH_DIR",
+                   help="a folder of `ssargsim run` or `ssargsim bench` (repeatable)")
+    p.add_argument("--max-attempts", type=_int_at_least(0), default=None,
+                   help="attempt cards shown per run and group; the rest are counted (default 24)")
+    p.add_argument("--out", type=_out_dir, required=True, help="folder of index.html and media/")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("demo", help="quick benchmark with pictures and video")
     p.add_argument("--planner", default="oracle")

@@ -87,3 +87,25 @@ def test_resume_after_the_driver_is_killed(scenes, local_run, tmp_path):
     assert 1 <= killed_at < 3
     subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, timeout=600)
     assert _records(tmp_path) == _records(local_run)
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    """Every data file of a data set (not its card or log, which hold the commit and timings)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.name not in ("dataset.json", "scenes.jsonl")}
+
+
+def test_data_sets_made_by_ray_tasks_are_the_local_ones(ray_instance, tmp_path):
+    from ssargsim.datasets.grasp_dataset import write_grasp_dataset
+    from ssargsim.datasets.segmentation_dataset import write_segmentation_dataset
+
+    for executor in ("local", "ray"):
+        write_grasp_dataset(tmp_path / f"grasps_{executor}", "unknown", 3, seed=3, progress=False, executor=executor,
+                            workers=2)
+        write_segmentation_dataset(tmp_path / f"seg_{executor}", "unknown", "stacked", 2, seed=3, progress=False,
+                                   executor=executor, workers=2)
+    for kind in ("grasps", "seg"):
+        local, remote = _files(tmp_path / f"{kind}_local"), _files(tmp_path / f"{kind}_ray")
+        assert local and local == remote
+        log = [json.loads(line)["scene"] for line in (tmp_path / f"{kind}_ray" / "scenes.jsonl").read_text().splitlines()]
+        assert log == sorted(log) == list(range(len(log)))  # written in scene order, none twice

@@ -223,6 +223,8 @@ def test_records_round_trip_and_malformed_lines_name_the_field() -> None:
     rounds = round_record("s", 0, 2, [record])
     assert RoundRecord.from_json(rounds.to_json()) == rounds
     data = json.loads(record.to_json())
+    older = {k: v for k, v in data.items() if k != "response_timing_s"}  # written before the field existed
+    assert AttemptRecord.from_json(older).response_timing_s == {}
     with pytest.raises(MetricInputError, match="exploded"):
         AttemptRecord.from_json({**data, "outcome": "exploded"})
     with pytest.raises(MetricInputError, match="collisions"):

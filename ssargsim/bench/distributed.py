@@ -18,33 +18,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from ssargsim.errors import SsargsimError
-
-EXECUTORS = ("local", "ray")
-MAX_RETRIES = 3
-"""Times Ray reruns a round whose worker died (a system failure; a planner's exception is the planner's failed attempt)."""
-
-
-def import_ray() -> Any:
-    """The `ray` module, or a SsargsimError saying how to install it."""
-    try:
-        import ray
-    except ImportError:
-        raise SsargsimError("--executor ray needs Ray: pip install 'ssargsim[ray]' (or pip install ray)") from None
-    return ray
-
-
-def start_ray(address: str | None, workers: int) -> Any:
-    """Joins the cluster at `address`, or starts a new local instance of `workers` CPUs (never an
-    instance that happens to run on this machine); the `ray` module. A process that has already
-    called `ray.init` keeps its instance."""
-    ray = import_ray()
-    if not ray.is_initialized():
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
-    return ray
+from ssargsim.parallel import MAX_RETRIES, start_ray
 
 
 def weights_bundle(folder: Path) -> dict[str, bytes]:

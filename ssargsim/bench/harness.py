@@ -34,7 +34,7 @@ from tqdm import tqdm
 
 from ssargsim.bench import metrics
 from ssargsim.bench.config import HarnessConfig
-from ssargsim.bench.distributed import EXECUTORS, import_ray, ray_rounds
+from ssargsim.bench.distributed import ray_rounds
 from ssargsim.bench.episode import ClearingEpisode, resolve_target
 from ssargsim.provenance import provenance
 from ssargsim.bench.records import AttemptRecord, RoundRecord
@@ -42,6 +42,7 @@ from ssargsim.control.executor import Executor
 from ssargsim.errors import PrivilegeError, SsargsimError
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
+from ssargsim.parallel import check_executor
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, GroundTruth, Observation, Privilege
 from ssargsim.planning.registry import make_planner, planner_factory, privileges
@@ -275,10 +276,7 @@ def run_benchmark(
     """
     if workers < 1:
         raise SsargsimError(f"workers must be >= 1, got {workers}")
-    if executor not in EXECUTORS:
-        raise SsargsimError(f"executor {executor!r}: use one of {EXECUTORS}")
-    if executor == "ray":
-        import_ray()  # fail before any file is written
+    check_executor(executor)  # fails before any file is written
     if rounds is not None and rounds < 1:
         raise SsargsimError(f"rounds must be >= 1, got {rounds}")
     if seed is not None and seed < 0:

@@ -175,7 +175,7 @@ def _load(line: str | dict, what: str) -> dict[str, Any]:
 
 def _build(cls: type, data: dict[str, Any], what: str) -> Any:
     names = {f.name for f in fields(cls)}
-    missing = [f.name for f in fields(cls) if f.name not in data and f.default is MISSING]
+    missing = [f.name for f in fields(cls) if f.name not in data and f.default is MISSING and f.default_factory is MISSING]
     unknown = sorted(set(data) - names)
     if missing or unknown:
         raise MetricInputError(

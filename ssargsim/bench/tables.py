@@ -112,12 +112,14 @@ def run_planners(planners: Sequence[str], scenarios: list[Scenario], out: Path, 
             for p in planners}
 
 
-def _cell(s: dict[str, Any], key: str, digits: int = 1, scale: float = 100.0, unit: str = " %") -> str:
+def format_value(s: dict[str, Any], key: str, digits: int = 1, scale: float = 100.0, unit: str = " %") -> str:
+    """A metric of a summary as the tables print it (default: a percentage with one decimal); n/a if absent."""
     value = s.get(key)
     return "n/a" if value is None else f"{scale * value:.{digits}f}{unit}"
 
 
-def _interval(s: dict[str, Any]) -> str:
+def format_interval(s: dict[str, Any]) -> str:
+    """C_R's 95 % cluster-bootstrap interval as the tables print it ("(1 round)" for a single round)."""
     lo, hi = s["completion_rate_ci95"]
     return f"[{100 * lo:.1f}, {100 * hi:.1f}]" if s["rounds"] > 1 else "(1 round)"
 
@@ -143,9 +145,9 @@ def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_o
             f"{s['response_time_median_s']:.3f} / {s['response_time_p95_s']:.3f}"
         lines.append(
             f"| {name} | {s['rounds']} | {s['n_objects']} | {s['attempts']} | {s['failures']} | "
-            f"{_cell(s, 'completion_rate')} {_interval(s)} | {_cell(s, 'declutter_rate')} | {s['lost']} | "
-            f"{_cell(s, 'collisions_per_attempt', 2, 1.0, '')} | {_cell(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
-            f"{response} | {_cell(s, 'cycle_time_median_s', 2, 1.0, '')} | {paper_cell} |")
+            f"{format_value(s, 'completion_rate')} {format_interval(s)} | {format_value(s, 'declutter_rate')} | {s['lost']} | "
+            f"{format_value(s, 'collisions_per_attempt', 2, 1.0, '')} | {format_value(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
+            f"{response} | {format_value(s, 'cycle_time_median_s', 2, 1.0, '')} | {paper_cell} |")
     privileged = any(s.get("privileged") for s in rows.values())
     return (f"# Table III — `{planner}`{' (PRIVILEGED)' if privileged else ''}, profile `{chosen.name}`, "
             f"seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n\nC_R = SG/(SG+FG): successful grasps over "
@@ -205,7 +207,7 @@ def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_o
     lines = ["| Method | Privileged | DoF | " + " | ".join(f"{g} C_R [95 %]" for g in TABLE4_GROUPS) + " |",
              "|---|---|---:|" + "---:|" * len(TABLE4_GROUPS)]
     for planner, rows in results.items():
-        cells = [f"{_cell(rows[g], 'completion_rate')} {_interval(rows[g])}" if g in rows else "n/a" for g in TABLE4_GROUPS]
+        cells = [f"{format_value(rows[g], 'completion_rate')} {format_interval(rows[g])}" if g in rows else "n/a" for g in TABLE4_GROUPS]
         privileged = any(s.get("privileged") for s in rows.values())
         lines.append(f"| `{planner}` (run here) | {'yes' if privileged else 'no'} | {DOF.get(planner, 7)} | "
                      + " | ".join(cells) + " |")
@@ -268,9 +270,9 @@ def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, w
              "|---|---|---:|---:|---:|---:|"]
     for p in planners:
         for g, s in table3_rows(summaries[p], STACKED_GROUPS).items():
-            lines.append(f"| `{p}` | {g} | {_cell(s, 'completion_rate')} {_interval(s)} | "
-                         f"{_cell(s, 'collisions_per_attempt', 2, 1.0, '')} | {_cell(s, 'collision_attempt_fraction')} | "
-                         f"{_cell(s, 'mean_disturbance_m', 1, 1000.0, '')} |")
+            lines.append(f"| `{p}` | {g} | {format_value(s, 'completion_rate')} {format_interval(s)} | "
+                         f"{format_value(s, 'collisions_per_attempt', 2, 1.0, '')} | {format_value(s, 'collision_attempt_fraction')} | "
+                         f"{format_value(s, 'mean_disturbance_m', 1, 1000.0, '')} |")
     text = (f"# Collision-free strategy ablation — profile `{chosen.name}`, seed offset {seed_offset}\n\n"
             + "\n".join(lines) + f"\n\nPaired difference of C_R (`{planners[0]}` minus `{planners[1]}`, same scenes): "
             f"{100 * paired['difference']:+.1f} points, 95 % paired cluster bootstrap [{100 * paired['ci95_low']:+.1f}, "

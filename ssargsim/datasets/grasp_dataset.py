@@ -16,6 +16,7 @@ after the last logged scene, and a scene cut by a kill is redone (it is determin
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 from dataclasses import asdict
@@ -29,6 +30,7 @@ from ssargsim.datasets.grasp_scenes import GraspSceneConfig, scene_samples
 from ssargsim.datasets.jacquard import write_jacquard_sample
 from ssargsim.datasets.pool import load_objects, training_pool
 from ssargsim.errors import ConfigError, SsargsimError
+from ssargsim.parallel import check_executor, ordered_map
 from ssargsim.seeding import Stream
 from ssargsim.sim.objects import ObjectLibrary
 
@@ -49,11 +51,28 @@ def object_parts(library: ObjectLibrary, objects: str, seed: int, validation_fra
     return {"train": sorted(set(names) - set(val)), "val": val}
 
 
+def _part(parts: dict[str, list[str]], scene: int) -> str:
+    return "test" if "test" in parts else ("val" if scene % 7 == 6 else "train")
+
+
+def _scene_job(shared: tuple, scene: int) -> tuple[int, str, list]:
+    """One scene's samples (a task of `ordered_map`: module level, so Ray can ship it)."""
+    library, parts, seed, config = shared
+    part = _part(parts, scene)
+    return scene, part, list(scene_samples(library, parts[part], scene, seed, config))
+
+
 def write_grasp_dataset(
     out: Path, objects: str, n: int, seed: int = 0, config: GraspSceneConfig = GraspSceneConfig(),
     validation_fraction: float = 0.15, procedural_count: int = 40, progress: bool = True,
+    executor: str = "local", workers: int = 1, ray_address: str | None = None,
 ) -> dict:
-    """Writes (or resumes) at least `n` samples; returns the data card (`dataset.json`)."""
+    """Writes (or resumes) at least `n` samples; returns the data card (`dataset.json`).
+
+    With `executor="ray"` scenes are Ray tasks (`ssargsim.parallel.ordered_map`); this process
+    writes their samples and the log in scene order, so the files are the local executor's.
+    """
+    check_executor(executor)
     if n < 1 or seed < 0 or not 0.0 < validation_fraction < 1.0:
         raise ConfigError(f"need n >= 1, seed >= 0 and 0 < validation_fraction < 1; got {n}, {seed}, {validation_fraction}")
     out = Path(out)
@@ -75,20 +94,21 @@ def write_grasp_dataset(
     written = sum(d["samples"] for d in done)
     scene = 1 + max((d["scene"] for d in done), default=-1)
     bar = tqdm(total=n, initial=min(written, n), unit="sample", disable=not progress, desc=f"grasps {objects}")
+    scenes = ordered_map(_scene_job, itertools.count(scene), (library, parts, seed, config), executor, workers,
+                         ray_address)
     with log_path.open("a") as log:
         while written < n:
-            part = "test" if "test" in parts else ("val" if scene % 7 == 6 else "train")
-            count = 0
-            for k, sample in enumerate(scene_samples(library, parts[part], scene, seed, config)):
-                prefix = out / part / f"{scene:06d}{k}_{sample.name}"
+            index, part, samples = next(scenes)
+            for k, sample in enumerate(samples):
+                prefix = out / part / f"{index:06d}{k}_{sample.name}"
                 write_jacquard_sample(prefix, sample.jacquard(), stereo_depth=sample.stereo_depth)
-                count += 1
-            log.write(json.dumps({"scene": scene, "part": part, "samples": count}) + "\n")
+            log.write(json.dumps({"scene": index, "part": part, "samples": len(samples)}) + "\n")
             log.flush()
             os.fsync(log.fileno())
-            written += count
-            bar.update(min(count, max(0, n - bar.n)))
-            scene += 1
+            written += len(samples)
+            bar.update(min(len(samples), max(0, n - bar.n)))
+            scene = index + 1
+    scenes.close()  # cancels the scenes still in flight
     bar.close()
     totals = {p: 0 for p in parts}
     for line in log_path.read_text().splitlines():

@@ -25,6 +25,7 @@ object id), `K` (pixels), `T_base_camera` (the jittered camera, metres, base fra
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import time
@@ -38,6 +39,7 @@ from ssargsim import seeding
 from ssargsim.datasets.coco import annotations_path, instance_annotations, write_coco, write_frame
 from ssargsim.datasets.pool import load_objects, training_pool
 from ssargsim.errors import ConfigError, InputError, SceneGenerationError, SsargsimError
+from ssargsim.parallel import check_executor, ordered_map
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
 from ssargsim.sim.appearance import AppearanceConfig, apply_appearance
@@ -147,11 +149,33 @@ def _read_log(path: Path) -> list[dict]:
     return entries
 
 
+def _part(parts: dict[str, list[str]], scene: int, period: int) -> str:
+    return "test" if "test" in parts else ("val" if scene % period == period - 1 else "train")
+
+
+def _scene_job(shared: tuple, scene: int) -> tuple:
+    """One scene, captured, or why it was skipped (a task of `ordered_map`: module level, so Ray
+    can ship it): (scene, part, generated or None, capture or None, skipped reason or None)."""
+    library, parts, arrangement, seed, config = shared
+    part = _part(parts, scene, config.validation_period)
+    try:
+        generated, capture = segmentation_scene(library, parts[part], arrangement, scene, seed, config)
+    except SceneGenerationError as error:
+        return scene, part, None, None, str(error)
+    return scene, part, generated, capture, None
+
+
 def write_segmentation_dataset(
     out: Path, objects: str, arrangement: str, n: int, seed: int = 0,
     config: SegmentationDataConfig = SegmentationDataConfig(), procedural_count: int = 40, progress: bool = True,
+    executor: str = "local", workers: int = 1, ray_address: str | None = None,
 ) -> SegmentationDataRun:
-    """Writes (or resumes) at least `n` images under `out`; the data card is `dataset.json`."""
+    """Writes (or resumes) at least `n` images under `out`; the data card is `dataset.json`.
+
+    With `executor="ray"` scenes are Ray tasks (`ssargsim.parallel.ordered_map`); this process
+    writes their frames and the log in scene order, so the files are the local executor's.
+    """
+    check_executor(executor)
     if objects not in OBJECT_SETS:
         raise ConfigError(f"--objects {objects!r}: use one of {OBJECT_SETS}")
     if arrangement not in ARRANGEMENTS:
@@ -182,20 +206,19 @@ def write_segmentation_dataset(
     scene = first = 1 + max((d["scene"] for d in done), default=-1)
     bar = tqdm(total=n, initial=min(written, n), unit="image", disable=not progress,
                desc=f"segmentation {objects} {arrangement}")
+    scenes = ordered_map(_scene_job, itertools.count(scene), (library, parts, arrangement, seed, config), executor,
+                         workers, ray_address)
     with log_path.open("a") as log:
         while written < n:
-            period = config.validation_period
-            part = "test" if "test" in parts else ("val" if scene % period == period - 1 else "train")
-            entry: dict = {"scene": scene, "part": part, "image": None, "annotations": []}
-            try:
-                generated, capture = segmentation_scene(library, parts[part], arrangement, scene, seed, config)
-            except SceneGenerationError as error:
-                entry["skipped"] = str(error)
+            index, part, generated, capture, skipped = next(scenes)
+            entry: dict = {"scene": index, "part": part, "image": None, "annotations": []}
+            if skipped is not None:
+                entry["skipped"] = skipped
             else:
                 names = [o.name for o in generated.objects]
-                files = write_frame(out, part, f"{scene:06d}", capture.rgb, capture.depth)
+                files = write_frame(out, part, f"{index:06d}", capture.rgb, capture.depth)
                 entry["image"] = files | {
-                    "scene": scene, "arrangement": generated.arrangement, "split": objects, "part": part,
+                    "scene": index, "arrangement": generated.arrangement, "split": objects, "part": part,
                     "objects": names, "K": capture.K.tolist(), "T_base_camera": capture.T_base_camera.tolist(),
                     "pile": generated.to_dict(),
                 }
@@ -205,7 +228,8 @@ def write_segmentation_dataset(
             log.write(json.dumps(entry) + "\n")
             log.flush()
             os.fsync(log.fileno())
-            scene += 1
+            scene = index + 1
+    scenes.close()  # cancels the scenes still in flight
     bar.close()
     entries = _read_log(log_path)
     images = {p: 0 for p in parts}
