@@ -38,7 +38,7 @@ from ssargsim.paths import cache_dir
 from ssargsim.perception.grasping.metrics import JacquardCriterion, correct_predictions
 from ssargsim.perception.structures import GraspRectangles
 from ssargsim.planning.config import PoseConfig
-from ssargsim.planning.pose import grasp_pose
+from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
 from ssargsim.sim.objects import ObjectLibrary
@@ -112,7 +112,8 @@ def main() -> None:
                         width = opening * view.scale
                         grasp = grasp_pose(frame_centre, float(angle), float(width), capture.depth_true, capture.K,
                                            capture.T_base_camera, pose,
-                                           tip_depth=executor.gripper.tip_depth_for_width(0.0))
+                                           fingers=Fingers(executor.gripper.tip_depth_for_width,
+                                                           executor.config.width_margin))
                         outcome = executor.execute(grasp, sample.object_id).outcome
                         mujoco.mj_copyData(d, m, saved)
                         trial = {"scene": scene, "object": sample.name, "arrangement": sample.arrangement,

@@ -31,7 +31,7 @@ from ssargsim.planning.config import PoseConfig
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Observation
 from ssargsim.planning.pointcloud import depth_to_points
-from ssargsim.planning.pose import grasp_pose
+from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.sim.gripper import calibrate_gripper
 
 
@@ -55,8 +55,8 @@ class DepthPeakPlanner:
 
     def __init__(self, context=None, config: DepthPeakConfig = DepthPeakConfig()) -> None:
         self.config = config
-        cell = (context or PlannerContext()).cell
-        self._tip_depth = calibrate_gripper(cell).tip_depth_for_width(0.0)  # the closed fingertips' reach (m)
+        context = context or PlannerContext()
+        self._fingers = Fingers(calibrate_gripper(context.cell).tip_depth_for_width, context.opening_margin)
 
     def heights(self, observation: Observation) -> np.ndarray:
         """Height above the table (m, base frame) on the strided pixel grid; 0 outside the work area."""
@@ -102,7 +102,7 @@ class DepthPeakPlanner:
             try:
                 grasps.append(grasp_pose(np.array([col * s, row * s], float), angle, opening, observation.depth,
                                          observation.K, observation.T_base_camera, PoseConfig(align_normal=False),
-                                         tip_depth=self._tip_depth, quality=float(quality[row, col])))
+                                         fingers=self._fingers, quality=float(quality[row, col])))
             except GeometryError:
                 continue
         return grasps

@@ -9,6 +9,7 @@ from ssargsim.errors import InputError
 from ssargsim.perception.grasping import ArgNetConfig, GraspMaps
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.config import CascadeConfig
+from ssargsim.planning.pose import Fingers
 from ssargsim.planning.ssargnet.cascade import Frame, frame_view, plan_cascade
 
 K = np.array([[500.0, 0.0, 100.0], [0.0, 500.0, 80.0], [0.0, 0.0, 1.0]])
@@ -44,7 +45,7 @@ def _network() -> GraspNetwork:
 
 def test_the_strategy_grasps_the_highest_object_first_inside_its_mask():
     frame, masks = _frame()
-    grasps = plan_cascade(frame, masks, _network(), CascadeConfig(), tip_depth=0.02)
+    grasps = plan_cascade(frame, masks, _network(), CascadeConfig(), fingers=Fingers(lambda gap: 0.02))
     first = grasps[0]
     assert first.info["mask_index"] == 1
     assert first.info["surface_point"][2] == pytest.approx(0.08, abs=1e-6)

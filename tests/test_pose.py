@@ -7,7 +7,7 @@ import pytest
 
 from ssargsim.errors import ConfigError, GeometryError, InputError
 from ssargsim.planning.config import PoseConfig
-from ssargsim.planning.pose import grasp_pose
+from ssargsim.planning.pose import Fingers, grasp_pose
 
 FX = 500.0
 K = np.array([[FX, 0.0, 100.0], [0.0, FX, 80.0], [0.0, 0.0, 1.0]])
@@ -15,6 +15,10 @@ K = np.array([[FX, 0.0, 100.0], [0.0, FX, 80.0], [0.0, 0.0, 1.0]])
 T_BASE_CAMERA = np.eye(4)
 T_BASE_CAMERA[:3, :3] = np.diag([1.0, -1.0, -1.0])
 T_BASE_CAMERA[:3, 3] = [0.0, 0.0, 0.5]
+
+
+REACH_20MM = Fingers(lambda gap: 0.02)
+"""Fingertips 20 mm beyond the TCP at every gap."""
 
 
 def _plane(height: float, slope_deg: float = 0.0) -> np.ndarray:
@@ -26,12 +30,28 @@ def _plane(height: float, slope_deg: float = 0.0) -> np.ndarray:
 
 
 def test_a_flat_top_gives_a_top_down_grasp_at_the_hand_computed_point():
-    grasp = grasp_pose([100.0, 80.0], 0.0, 80.0, _plane(0.05), K, T_BASE_CAMERA, tip_depth=0.02)
+    grasp = grasp_pose([100.0, 80.0], 0.0, 80.0, _plane(0.05), K, T_BASE_CAMERA, fingers=REACH_20MM)
     # Surface point (0, 0, 0.05); TCP 25 mm below along straight down; width 80 px at 0.45 m.
     np.testing.assert_allclose(grasp.position, [0.0, 0.0, 0.025], atol=1e-9)
     np.testing.assert_allclose(grasp.approach, [0.0, 0.0, -1.0], atol=1e-9)
     np.testing.assert_allclose(abs(grasp.rotation[:, 0] @ [1.0, 0.0, 0.0]), 1.0, atol=1e-9)
     assert grasp.width == pytest.approx(80.0 * 0.45 / FX)
+
+
+def test_a_tilted_low_grasp_clears_the_table_over_the_whole_closing_sweep():
+    # The 2F-85-like sweep: tips 11 mm beyond the TCP fully open (85 mm), 23 mm closed.
+    fingers = Fingers(lambda gap: 0.023 - 0.012 * gap / 0.085, opening_margin=0.015)
+    grasp = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01, 20.0), K, T_BASE_CAMERA, fingers=fingers)
+    tilt = math.radians(20.0)
+    assert math.degrees(math.acos(-grasp.approach[2])) == pytest.approx(20.0, abs=1e-4)
+    # 40 px at ~0.49 m is ~39 mm; the executor opens 15 mm more. Open, a tip is 0.023 - 0.012 * opening
+    # / 0.085 along the approach and opening / 2 aside along the tilted closing axis; closed, 23 mm
+    # along and nothing aside. The open state is the lower one here, and it sits 2 mm above the table.
+    assert grasp.width == pytest.approx(40.0 * 0.49 / FX, rel=0.02)
+    opening = grasp.width + 0.015
+    open_drop = (0.023 - 0.012 * opening / 0.085) * math.cos(tilt) + opening / 2 * math.sin(tilt)
+    assert open_drop > 0.023 * math.cos(tilt)
+    assert grasp.position[2] == pytest.approx(0.002 + open_drop, abs=1e-9)
 
 
 def test_the_image_angle_sets_the_closing_axis():
@@ -42,7 +62,7 @@ def test_the_image_angle_sets_the_closing_axis():
 
 
 def test_a_low_object_keeps_the_fingertips_off_the_table():
-    grasp = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, tip_depth=0.02)
+    grasp = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, fingers=REACH_20MM)
     # 10 mm - 25 mm would put the tips at -35 mm: the TCP rises to 2 mm + 20 mm.
     assert grasp.position[2] == pytest.approx(0.022)
 
@@ -98,8 +118,8 @@ def test_bad_centres_and_configs_are_refused():
 
 def test_without_a_table_the_tcp_is_not_lifted():
     grasp = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, PoseConfig(table_height=None),
-                       tip_depth=0.02)
+                       fingers=REACH_20MM)
     assert grasp.position[2] == pytest.approx(0.01 - 0.025)
     raised = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, PoseConfig(table_height=-0.01),
-                        tip_depth=0.02)
+                        fingers=REACH_20MM)
     assert raised.position[2] == pytest.approx(-0.01 + 0.002 + 0.02)

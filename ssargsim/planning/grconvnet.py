@@ -21,6 +21,7 @@ from ssargsim.grasp import Grasp
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Observation, Privilege
+from ssargsim.planning.pose import Fingers
 from ssargsim.planning.registry import register_planner
 from ssargsim.sim.gripper import calibrate_gripper
 
@@ -43,7 +44,7 @@ class GRConvNetPlanner:
         self.config = replace(base, collision_free=False, pose=replace(base.pose, align_normal=False),
                               decode=replace(base.decode, max_grasps=base.max_grasps))
         self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)))
-        self._tip_depth = calibrate_gripper(self.context.cell).tip_depth_for_width(0.0)
+        self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
 
     def plan(self, observation: Observation) -> list[Grasp]:
         """Up to `max_grasps` top-down grasps over the whole scene, the best quality first."""
@@ -63,7 +64,7 @@ class GRConvNetPlanner:
             centre = view.to_frame(np.array([[col, row]], dtype=float))[0]
             try:
                 grasps.append(grasp_pose(centre, float(angle), float(width) * view.scale, frame.depth, frame.K,
-                                         frame.T_base_camera, self.config.pose, self._tip_depth, float(quality)))
+                                         frame.T_base_camera, self.config.pose, self._fingers, float(quality)))
             except GeometryError:
                 continue
         timing = {"grasp": grasp_s, "pose": time.perf_counter() - clock}

@@ -13,10 +13,16 @@ An image grasp is a rectangle's centre (u, v) in frame pixels, its closing angle
   * axis-angle through Rodrigues (Eq. 15, `Grasp.from_pose`), the width in metres from the
     opening's two ends back-projected at the centre's depth.
 The TCP goes `grasp_depth` into the object along the approach, and no deeper than keeps the
-fingertips `table_clearance` above the table (`table_height`, z = 0 in the cell's base frame).
+fingertips `table_clearance` above the table (`table_height`, z = 0 in the cell's base frame)
+over the whole closing motion: from the opening the executor opens to (`Fingers`) down to closed,
+the 2F-85's tips sweep forward (11 mm beyond the TCP open, 23 mm closed) while their lateral
+offset, which a tilted approach turns into height, shrinks.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,6 +34,24 @@ from ssargsim.planning.pointcloud import depth_to_points, surface_normal
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
 _DOWN = np.array([0.0, 0.0, -1.0])
+_CLOSING_SAMPLES = 9
+
+
+@dataclass(frozen=True)
+class Fingers:
+    """The fingertips' reach beyond the TCP along the approach (m) as a function of the pad gap
+    (m; `GripperCalibration.tip_depth_for_width`), and how much wider than `Grasp.width` the
+    executor opens (m; `PlannerContext.opening_margin`)."""
+
+    reach: Callable[[float], float]
+    opening_margin: float = 0.0
+
+    def lowest_tip(self, tcp: np.ndarray, rotation: np.ndarray, width: float) -> float:
+        """The lowest z (m, base frame) a fingertip reaches while closing from the opening to 0."""
+        opening = min(width + self.opening_margin, GRIPPER_MAX_WIDTH)
+        approach_z, closing_z = rotation[2, 2], abs(rotation[2, 0])
+        return min(tcp[2] + approach_z * self.reach(gap) - closing_z * gap / 2.0
+                   for gap in np.linspace(0.0, opening, _CLOSING_SAMPLES))
 
 
 def centre_depth(depth: np.ndarray, uv: np.ndarray, window: int) -> float:
@@ -75,14 +99,14 @@ def gripper_rotation(approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
 
 def grasp_pose(
     centre_uv: np.ndarray, angle: float, opening_px: float, depth: np.ndarray, K: np.ndarray,
-    T_base_camera: np.ndarray, config: PoseConfig = PoseConfig(), tip_depth: float = 0.0,
+    T_base_camera: np.ndarray, config: PoseConfig = PoseConfig(), fingers: Fingers | None = None,
     quality: float = 1.0, target: int | None = None, target_mask: np.ndarray | None = None,
 ) -> Grasp:
     """The 7-DoF grasp (base frame, metres, radians) of an image grasp on a depth image (m).
 
-    `tip_depth` is how far the fingertips reach beyond the TCP along the approach (m; see
-    `GripperCalibration.tip_depth_for_width`), used to keep them off the table. `target_mask`
-    (H, W bool, the depth image's shape) restricts the normal's points to the target's pixels.
+    `fingers` keeps the fingertips off the table (None: the TCP itself is kept above it).
+    `target_mask` (H, W bool, the depth image's shape) restricts the normal's points to the
+    target's pixels.
     """
     centre_uv = np.asarray(centre_uv, dtype=float).reshape(2)
     z = centre_depth(depth, centre_uv, config.depth_window)
@@ -105,7 +129,7 @@ def grasp_pose(
     width = float(np.clip(np.linalg.norm(end_a - end_b), 0.0, GRIPPER_MAX_WIDTH))
     tcp = centre + approach * config.grasp_depth
     if config.table_height is not None:
-        lowest = tcp[2] + approach[2] * tip_depth - abs(rotation[2, 0]) * width / 2.0
+        lowest = tcp[2] if fingers is None else fingers.lowest_tip(tcp, rotation, width)
         floor = config.table_height + config.table_clearance
         if lowest < floor:  # back off along the approach until the tips clear the table
             tcp = tcp - approach * (floor - lowest) / max(1e-3, -approach[2])

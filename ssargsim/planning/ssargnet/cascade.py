@@ -28,7 +28,7 @@ from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pointcloud import depth_to_points
-from ssargsim.planning.pose import grasp_pose
+from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.planning.ssargnet.view import SquareView, object_view, workspace_view
 from ssargsim.planning.strategy import highest_first, object_heights
@@ -68,7 +68,7 @@ def frame_view(frame: Frame, size: int) -> SquareView:
 
 
 def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
-                 tip_depth: float = 0.0, segmentation_s: float = 0.0) -> list[Grasp]:
+                 fingers: Fingers | None = None, segmentation_s: float = 0.0) -> list[Grasp]:
     """Ranked 7-DoF grasps (base frame) of a frame and its object masks (K, H, W) bool.
 
     `segmentation_s` is the time the masks took (reported in each grasp's timing).
@@ -107,7 +107,7 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
             opening = GRIPPER_MAX_WIDTH if config.fixed_width else None
             try:
                 grasp = grasp_pose(centre, float(angle), float(width) * view.scale, frame.depth, frame.K,
-                                   frame.T_base_camera, config.pose, tip_depth=tip_depth, quality=float(quality),
+                                   frame.T_base_camera, config.pose, fingers=fingers, quality=float(quality),
                                    target_mask=mask if config.normal_on_target else None)
             except GeometryError:
                 continue  # no depth under the peak: the next peak

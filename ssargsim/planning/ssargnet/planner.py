@@ -23,6 +23,7 @@ from ssargsim.grasp import Grasp
 from ssargsim.planning.config import CascadeConfig, PoseConfig
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Observation, Privilege
+from ssargsim.planning.pose import Fingers
 from ssargsim.planning.registry import register_planner
 from ssargsim.sim.gripper import calibrate_gripper
 
@@ -81,7 +82,7 @@ class CascadePlanner:
         self.config = config
         self.segmenter = segmenter
         self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)))
-        self._tip_depth = calibrate_gripper(self.context.cell).tip_depth_for_width(0.0)
+        self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
 
     def plan(self, observation: Observation) -> list[Grasp]:
         """Ranked 7-DoF grasps; each carries `info["timing"]` (seconds per stage, `response`)."""
@@ -90,7 +91,7 @@ class CascadePlanner:
         start = time.perf_counter()
         masks = self.segmenter.masks(observation)
         segmentation_s = time.perf_counter() - start
-        return plan_cascade(observation_frame(observation), masks, self.network, self.config, self._tip_depth,
+        return plan_cascade(observation_frame(observation), masks, self.network, self.config, self._fingers,
                             segmentation_s)
 
 
