@@ -605,7 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("demo", help="quick benchmark with pictures and video")
-    p.add_argument("--planner", default="oracle")
+    p.add_argument("--planner", default="ss-argnet")
     p.add_argument("--out", type=_out_dir, default="out/demo")
     p.set_defaults(func=cmd_demo)
     return parser

@@ -174,6 +174,12 @@ def run_round(
         return RoundResult(episode.attempts, episode.round_record(planner_name, privileged, end_reason))
 
 
+def _share_cores(workers: int) -> None:
+    """A pool worker's thread budget: its share of the cores, set before torch is imported (a
+    thread team per worker on all cores oversubscribes them and stalls the networks)."""
+    os.environ["OMP_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // workers))
+
+
 def _round_job(args: tuple) -> RoundResult:
     scenario, round_index, seed, planner_name, config, video_dir = args
     return run_round(scenario, round_index, seed, planner_name, config, video_dir=video_dir)
@@ -353,7 +359,7 @@ def run_benchmark(
                                  video_dir=video_dir), stream_attempts=True)
         else:
             context = multiprocessing.get_context("spawn")
-            with context.Pool(workers) as pool:
+            with context.Pool(workers, initializer=_share_cores, initargs=(workers,)) as pool:
                 args = [(s, k, sd, planner_name, config, video_dir) for s, k, sd in pending]
                 for result in pool.imap_unordered(_round_job, args):
                     n_attempts += len(result.attempts)
