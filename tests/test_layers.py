@@ -1,11 +1,12 @@
 """The package grows in layers; a module imports only its own layer and the layers below.
 
-    top level (errors, paths, geometry, grasp, outcomes, seeding)
+    top level (errors, paths, geometry, grasp, outcomes, seeding, parallel)
     sim, perception          (perception imports neither sim nor control nor bench)
     planning
     control
     datasets, training
     bench
+    env                      (the dm_env task, on the harness's episodes)
     cli
 """
 
@@ -15,7 +16,7 @@ from pathlib import Path
 import ssargsim
 
 ROOT = Path(ssargsim.__file__).parent
-RANK = {"": 0, "sim": 1, "perception": 1, "planning": 2, "control": 3, "datasets": 4, "training": 4, "bench": 5, "cli": 6}
+RANK = {"": 0, "sim": 1, "perception": 1, "planning": 2, "control": 3, "datasets": 4, "training": 4, "bench": 5, "env": 6, "cli": 7}
 FORBIDDEN = {"perception": {"sim", "control", "bench", "planning"}, "sim": {"perception"}}
 
 
