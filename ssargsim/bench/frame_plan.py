@@ -125,7 +125,7 @@ def plan_frame(segmenter: SegmentationNetwork, network: GraspNetwork, rgb_path: 
     view = mask_view(Path(workspace_mask), depth.shape, network.size) if workspace_mask else None
     config = replace(config, pose=replace(config.pose, table_height=table_height))
     began = time.perf_counter()
-    instances = segmenter.segment(rgb, depth)
+    instances = segmenter.segment(rgb, depth, score_threshold=config.score_threshold)
     segmentation_s = time.perf_counter() - began
     frame = Frame(rgb, depth, K, T, view=view)
     grasps = plan_cascade(frame, instances.masks.masks, network, config, segmentation_s=segmentation_s)

@@ -131,8 +131,12 @@ class CascadeConfig:
     """Masks with fewer valid-depth pixels are dropped (frame pixels)."""
     height_stride: int = 2
     """Pixel stride of the point cloud that measures the objects' heights."""
+    score_threshold: float = 0.5
+    """Segmentation detections kept at or above this score (0–1); thin and flat objects score low."""
 
     def __post_init__(self) -> None:
+        if isinstance(self.score_threshold, bool) or not 0.0 <= self.score_threshold <= 1.0:
+            raise ConfigError(f"CascadeConfig.score_threshold = {self.score_threshold!r}; it must be in [0, 1]")
         for name in ("collision_free", "fixed_width", "normal_on_target"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"CascadeConfig.{name} = {getattr(self, name)!r}; it must be True or False")

@@ -49,15 +49,18 @@ class GroundTruthSegmenter:
 
 
 class SSNetSegmenter:
-    """SS-Net's masks of an observation (RGB, plus the robust depth for an RGB-D network)."""
+    """SS-Net's masks of an observation (RGB, plus the robust depth for an RGB-D network), the
+    detections scoring at least `score_threshold` (0–1)."""
 
-    def __init__(self, weights: str | Path = "ssnet") -> None:
+    def __init__(self, weights: str | Path = "ssnet", score_threshold: float = 0.5) -> None:
         from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
 
         self.network = load_segmentation_network(resolve_segmentation_weights(str(weights)))
+        self.score_threshold = score_threshold
 
     def masks(self, observation: Observation) -> np.ndarray:
-        return self.network.segment(observation.rgb, observation.depth).masks.masks
+        return self.network.segment(observation.rgb, observation.depth,
+                                    score_threshold=self.score_threshold).masks.masks
 
 
 def observation_frame(observation: Observation) -> "Frame":
@@ -102,7 +105,8 @@ def _ss_argnet(config: CascadeConfig) -> type[CascadePlanner]:
         def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
                      grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = "ssnet",
                      network: "GraspNetwork | None" = None) -> None:
-            super().__init__(SSNetSegmenter(segmentation_weights), context, config, grasp_weights, network)
+            super().__init__(SSNetSegmenter(segmentation_weights, config.score_threshold), context, config,
+                             grasp_weights, network)
 
     return SSARGNet
 
