@@ -19,7 +19,7 @@ class _BoxSegmenter:
 
     kind, path = "ssnet", None
 
-    def segment(self, rgb, depth):
+    def segment(self, rgb, depth, score_threshold=0.5):
         mask = (depth > 0) & (depth < 0.45)
         v, u = np.nonzero(mask)
         return Instances(BitMasks(mask[None]), Boxes(np.array([[u.min(), v.min(), u.max() + 1, v.max() + 1]], float)),

@@ -131,8 +131,11 @@ class CascadeConfig:
     """Masks with fewer valid-depth pixels are dropped (frame pixels)."""
     height_stride: int = 2
     """Pixel stride of the point cloud that measures the objects' heights."""
-    score_threshold: float = 0.5
-    """Segmentation detections kept at or above this score (0–1); thin and flat objects score low."""
+    score_threshold: float = 0.2
+    """Segmentation detections kept at or above this score (0–1). Thin and flat objects (forks,
+    markers, plates) score 0.1–0.25 with the shipped SS-Net; at 0.5 they were never segmented and
+    the round spent its budget on empty cycles. Chosen on the quick profile's tuning seeds (offset
+    0): C_R 23.9 % at 0.5, 26.5 % at 0.2, 26.1 % at 0.1 (one round per group)."""
 
     def __post_init__(self) -> None:
         if isinstance(self.score_threshold, bool) or not 0.0 <= self.score_threshold <= 1.0:
