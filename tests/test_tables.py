@@ -130,3 +130,19 @@ def test_bench_refuses_unknown_planners_and_profiles_before_writing(tmp_path, ca
         main(["bench", "table4", "--profile", "full", "--out", str(out)])
     assert "invalid choice: 'full'" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_table4_runs_its_groups_and_the_ablation_report_reads_only_the_stacked_ones(tiny_file, tmp_path):
+    out = tmp_path / "t4"
+    pair = ("oracle-geometric", "oracle")
+    results = tables.write_table4(out, pair, tables.profile("quick"), scenario_file=tiny_file, progress=False)
+    assert set(results) == set(pair) and all(list(rows) == list(tables.TABLE4_GROUPS) for rows in results.values())
+    assert "not run here" in (out / "table4.md").read_text()
+    assert not (out / "collision_ablation.md").exists()  # Table IV writes it only with both cascade arms
+    report = tables.collision_ablation_report(out, tables.profile("quick"), 0, pair)
+    assert report["paired_difference"]["paired_rounds"] == len(tables.STACKED_GROUPS)
+    assert list(report["by_planner"]["oracle"]) == [*tables.STACKED_GROUPS, "overall"]
+    overall = report["by_planner"]["oracle"]["overall"]
+    assert overall["rounds"] == 2 and overall["n_objects"] == 4  # unknown-adjacent is left out
+    assert "Paired difference" in (out / "collision_ablation.md").read_text()

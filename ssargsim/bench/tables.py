@@ -26,6 +26,7 @@ from ssargsim import seeding
 from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.figures import completion_bars
 from ssargsim.bench.harness import RunFolder, run_benchmark
+from ssargsim.bench import metrics
 from ssargsim.bench.metrics import OVERALL
 from ssargsim.bench.panels import write_panel
 from ssargsim.bench.records import RoundRecord
@@ -221,7 +222,8 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
                  config: HarnessConfig = HarnessConfig(), progress: bool = True,
                  scenario_file: Path | None = None, executor: str = "local",
                  ray_address: str | None = None) -> dict[str, dict[str, dict]]:
-    """Runs every planner on Table IV's groups; writes table4.md, table4.csv, table4.json."""
+    """Runs every planner on Table IV's groups; writes table4.md, table4.csv, table4.json, and the
+    collision ablation's report from the same rounds when both of its planners ran."""
     scenarios = groups(TABLE4_GROUPS, chosen, seed_offset, scenario_file)
     summaries = run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
     results = {p: {g: s for g, s in table3_rows(summary, TABLE4_GROUPS).items() if g != OVERALL}
@@ -233,6 +235,8 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
     (out / "table4.json").write_text(json.dumps(results | {"_provenance": _provenance(chosen, seed_offset, planners)},
                                                 indent=1))
     completion_bars(results, out / "table4.png", f"Table IV groups ({chosen.name} profile)")
+    if {"ss-argnet", "ss-argnet-no-cf"} <= set(planners):  # the ablation's rounds are among these
+        collision_ablation_report(out, chosen, seed_offset)
     return results
 
 
@@ -263,13 +267,27 @@ def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, w
                              ray_address: str | None = None) -> dict[str, Any]:
     """With and without the collision-free strategy on the stacked groups: collision_ablation.md/.json."""
     scenarios = groups(STACKED_GROUPS, chosen, seed_offset, scenario_file)
-    summaries = run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
-    rounds = {p: RunFolder(Path(out) / "runs" / p).finished_rounds() for p in planners}
+    run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
+    return collision_ablation_report(out, chosen, seed_offset, planners)
+
+
+def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
+                              planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf")) -> dict[str, Any]:
+    """collision_ablation.md/.json/.png from the planners' run folders under `out/runs` (a
+    collision-ablation or a Table IV bench): their stacked groups' rounds, whatever else they hold."""
+    folders = {p: RunFolder(Path(out) / "runs" / p) for p in planners}
+    rounds = {p: [r for r in f.finished_rounds() if r.scenario in STACKED_GROUPS] for p, f in folders.items()}
+    by_planner = {}
+    for p, folder in folders.items():
+        done = {r.key for r in rounds[p]}
+        attempts = [a for a in folder.attempts() if (a.scenario, a.round) in done]
+        by_scenario = metrics.summarize_by_scenario(attempts, rounds[p])
+        by_planner[p] = {g: by_scenario[g] for g in [*STACKED_GROUPS, OVERALL] if g in by_scenario}
     paired = paired_difference(rounds[planners[0]], rounds[planners[1]])
     lines = ["| Planner | group | C_R [95 %] | Collisions / attempt | Attempts with a collision | Disturbance (mm) |",
              "|---|---|---:|---:|---:|---:|"]
     for p in planners:
-        for g, s in table3_rows(summaries[p], STACKED_GROUPS).items():
+        for g, s in by_planner[p].items():
             lines.append(f"| `{p}` | {g} | {format_value(s, 'completion_rate')} {format_interval(s)} | "
                          f"{format_value(s, 'collisions_per_attempt', 2, 1.0, '')} | {format_value(s, 'collision_attempt_fraction')} | "
                          f"{format_value(s, 'mean_disturbance_m', 1, 1000.0, '')} |")
@@ -278,11 +296,11 @@ def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, w
             f"{100 * paired['difference']:+.1f} points, 95 % paired cluster bootstrap [{100 * paired['ci95_low']:+.1f}, "
             f"{100 * paired['ci95_high']:+.1f}] over {paired['paired_rounds']} rounds. Paper (Sec. V-D): "
             f"{100 * PAPER_ABLATION['ss-argnet']:.1f} % with, {100 * PAPER_ABLATION['ss-argnet-no-cf']:.1f} % without.\n")
-    result = {"planners": list(planners), "paired_difference": paired,
-              "by_planner": {p: table3_rows(summaries[p], STACKED_GROUPS) for p in planners}, "_provenance": _provenance(chosen, seed_offset, planners)}
+    result = {"planners": list(planners), "paired_difference": paired, "by_planner": by_planner,
+              "_provenance": _provenance(chosen, seed_offset, planners)}
     out = Path(out)
     (out / "collision_ablation.md").write_text(text)
     (out / "collision_ablation.json").write_text(json.dumps(result, indent=1))
-    completion_bars({p: result["by_planner"][p] for p in planners}, out / "collision_ablation.png",
+    completion_bars(by_planner, out / "collision_ablation.png",
                     f"Collision-free strategy ablation ({chosen.name} profile)")
     return result
