@@ -62,7 +62,7 @@ PAPER_TABLE4 = (  # Table IV as printed: method, stacked, unknown, DoF, C_R (rep
 )
 PAPER_ABLATION = {"ss-argnet": 0.874, "ss-argnet-no-cf": 0.687}
 """Sec. V-D: with and without the collision-free strategy (similar stacked)."""
-TABLE4_PLANNERS = ("ss-argnet", "ss-argnet-no-cf", "ss-argnet-4dof", "ss-argnet-fixed-width",
+TABLE4_PLANNERS = ("ss-argnet", "ss-argnet-no-cf", "ss-argnet-4dof", "ss-argnet-fixed-width", "ss-argnet-maskrcnn",
                    "ss-argnet-oracle-masks", "grconvnet", "oracle")
 DOF = {"ss-argnet-4dof": 4, "grconvnet": 4}
 """Degrees of freedom of a planner's grasps where not 7."""

@@ -7,6 +7,7 @@
   ss-argnet-fixed-width    the gripper fully open instead of the predicted width
   ss-argnet-oracle-masks   ground-truth masks instead of SS-Net (privileged: the segmentation
                            stage's ceiling)
+  ss-argnet-maskrcnn       the Mask R-CNN rival's masks instead of SS-Net's (same ARG-Net and strategy)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -98,12 +99,13 @@ class CascadePlanner:
                             segmentation_s)
 
 
-def _ss_argnet(config: CascadeConfig) -> type[CascadePlanner]:
-    """A cascade planner class on SS-Net's masks with `config` as its default configuration."""
+def _ss_argnet(config: CascadeConfig, segmentation: str = "ssnet") -> type[CascadePlanner]:
+    """A cascade planner class on the masks of the `segmentation` weights (shipped name or file),
+    with `config` as its default configuration."""
 
     class SSARGNet(CascadePlanner):
         def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
-                     grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = "ssnet",
+                     grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = segmentation,
                      network: "GraspNetwork | None" = None) -> None:
             super().__init__(SSNetSegmenter(segmentation_weights, config.score_threshold), context, config,
                              grasp_weights, network)
@@ -115,6 +117,7 @@ SSARGNetPlanner = register_planner("ss-argnet")(_ss_argnet(CascadeConfig()))
 NoCollisionFreePlanner = register_planner("ss-argnet-no-cf")(_ss_argnet(CascadeConfig(collision_free=False)))
 TopDownPlanner = register_planner("ss-argnet-4dof")(_ss_argnet(CascadeConfig(pose=PoseConfig(align_normal=False))))
 FixedWidthPlanner = register_planner("ss-argnet-fixed-width")(_ss_argnet(CascadeConfig(fixed_width=True)))
+MaskRCNNMasksPlanner = register_planner("ss-argnet-maskrcnn")(_ss_argnet(CascadeConfig(), segmentation="maskrcnn"))
 
 
 @register_planner("ss-argnet-oracle-masks")
