@@ -52,6 +52,7 @@ class DepthPeakPlanner:
     """Top-down grasps at the highest, most prominent surfaces; sees only what a real robot sees."""
 
     privileges = frozenset()
+    dof = 4  # top-down grasps: Table IV's DoF column
 
     def __init__(self, context=None, config: DepthPeakConfig = DepthPeakConfig()) -> None:
         self.config = config

@@ -45,3 +45,14 @@ def test_the_plugin_runs_by_module_and_class_and_is_not_privileged(importable, t
     assert summary["privileged"] is False
     assert all(a.planner_error is None for a in attempts)
     assert any(a.executed for a in attempts)
+
+
+def test_table4_reads_each_planners_declared_degrees_of_freedom(importable):
+    from ssargsim.errors import UnknownPlannerError
+    from ssargsim.planning.registry import degrees_of_freedom
+
+    assert degrees_of_freedom(PLUGIN) == 4  # declared by the class: top-down grasps
+    assert degrees_of_freedom("ss-argnet") == 7 and degrees_of_freedom("ss-argnet-4dof") == 4
+    assert degrees_of_freedom("grconvnet") == 4 and degrees_of_freedom("oracle") == 7  # 7 when undeclared
+    with pytest.raises(UnknownPlannerError, match="unknown planner"):
+        degrees_of_freedom("nowhere")

@@ -24,9 +24,10 @@ from ssargsim import __version__
 from ssargsim.bench.harness import RunFolder
 from ssargsim.bench.metrics import OVERALL
 from ssargsim.bench.records import AttemptRecord, RoundRecord
-from ssargsim.bench.tables import DOF, PAPER_TABLE3, format_interval, format_value, table3_rows
-from ssargsim.errors import InputError, MetricInputError
+from ssargsim.bench.tables import PAPER_TABLE3, format_interval, format_value, table3_rows
+from ssargsim.errors import InputError, MetricInputError, UnknownPlannerError
 from ssargsim.outcomes import NOT_EXECUTED, Outcome
+from ssargsim.planning.registry import degrees_of_freedom
 
 RUN_FILES = ("run.json", "summary.json", "attempts.jsonl", "rounds.jsonl")
 BENCH_FILES = ("table3.json", "table4.json", "collision_ablation.json")
@@ -225,6 +226,14 @@ def _table3(run: RunInput, label: str) -> str:
             + "".join(rows) + "</tbody></table></div>")
 
 
+def _dof(planner: str) -> str:
+    """The planner's grasp DoF, or n/a when its module is not importable where the report is made."""
+    try:
+        return str(degrees_of_freedom(planner))
+    except UnknownPlannerError:
+        return "n/a"
+
+
 def _table4(results: dict[str, Any]) -> str:
     planners = {p: rows for p, rows in results.items() if p != "_provenance" and isinstance(rows, dict)}
     groups = list(dict.fromkeys(g for rows in planners.values() for g in rows))
@@ -233,7 +242,7 @@ def _table4(results: dict[str, Any]) -> str:
         privileged = any(s.get("privileged") for s in rows.values())
         cells = "".join(_completion(rows[g], planner, g) if g in rows else "<td>n/a</td>" for g in groups)
         lines.append(f"<tr><th><code>{_e(planner)}</code>{_badge(privileged)}</th><td>{'yes' if privileged else 'no'}</td>"
-                     f"<td>{DOF.get(planner, 7)}</td>{cells}</tr>")
+                     f"<td>{_dof(planner)}</td>{cells}</tr>")
     return ('<div class="scroll"><table><caption>Table IV — C_R per planner and group</caption><thead><tr>'
             "<th>Method</th><th>Privileged</th><th>DoF</th>" + "".join(f"<th>{_e(g)} C_R [95 %]</th>" for g in groups)
             + "</tr></thead><tbody>" + "".join(lines) + "</tbody></table></div>")

@@ -32,6 +32,7 @@ from ssargsim.bench.panels import write_panel
 from ssargsim.bench.records import RoundRecord
 from ssargsim.errors import ConfigError
 from ssargsim.paths import SCENES_DIR
+from ssargsim.planning.registry import degrees_of_freedom
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
 from ssargsim.sim.objects import ObjectLibrary
@@ -64,8 +65,6 @@ PAPER_ABLATION = {"ss-argnet": 0.874, "ss-argnet-no-cf": 0.687}
 """Sec. V-D: with and without the collision-free strategy (similar stacked)."""
 TABLE4_PLANNERS = ("ss-argnet", "ss-argnet-no-cf", "ss-argnet-4dof", "ss-argnet-fixed-width", "ss-argnet-maskrcnn",
                    "ss-argnet-oracle-masks", "grconvnet", "oracle")
-DOF = {"ss-argnet-4dof": 4, "grconvnet": 4}
-"""Degrees of freedom of a planner's grasps where not 7."""
 
 
 @dataclass(frozen=True)
@@ -210,7 +209,7 @@ def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_o
     for planner, rows in results.items():
         cells = [f"{format_value(rows[g], 'completion_rate')} {format_interval(rows[g])}" if g in rows else "n/a" for g in TABLE4_GROUPS]
         privileged = any(s.get("privileged") for s in rows.values())
-        lines.append(f"| `{planner}` (run here) | {'yes' if privileged else 'no'} | {DOF.get(planner, 7)} | "
+        lines.append(f"| `{planner}` (run here) | {'yes' if privileged else 'no'} | {degrees_of_freedom(planner)} | "
                      + " | ".join(cells) + " |")
     lines += ["", "Reported in the paper (real robot; **not run here**):", "",
               "| Method | Stacked | Unknown | DoF | C_R |", "|---|---|---|---:|---:|"]

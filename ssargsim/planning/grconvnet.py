@@ -34,6 +34,7 @@ class GRConvNetPlanner:
     """GR-ConvNet's grasps on the whole workspace view, straight down, by quality alone."""
 
     privileges: frozenset[Privilege] = frozenset()
+    dof = 4
 
     def __init__(self, context: PlannerContext | None = None, config: CascadeConfig | None = None,
                  grasp_weights: str | Path = "grconvnet", network: "GraspNetwork | None" = None) -> None:

@@ -91,6 +91,15 @@ def make_planner(name: str, context: PlannerContext | None = None) -> Planner:
     return planner
 
 
+def degrees_of_freedom(name: str) -> int:
+    """The degrees of freedom of a planner's grasps, as its class declares them (`dof`, 4 for
+    top-down grasps); 7 when it declares none."""
+    dof = getattr(planner_factory(name), "dof", 7)
+    if dof not in (4, 6, 7):
+        raise UnknownPlannerError(f"planner {name!r} declares dof = {dof!r}; use 4, 6 or 7")
+    return dof
+
+
 def privileges(planner: object) -> frozenset[Privilege]:
     """The privileges a planner declares (empty: it sees only what a real robot sees)."""
     declared = getattr(planner, "privileges", frozenset())

@@ -104,6 +104,8 @@ def _ss_argnet(config: CascadeConfig, segmentation: str = "ssnet") -> type[Casca
     with `config` as its default configuration."""
 
     class SSARGNet(CascadePlanner):
+        dof = 7 if config.pose.align_normal else 4
+
         def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
                      grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = segmentation,
                      network: "GraspNetwork | None" = None) -> None:
