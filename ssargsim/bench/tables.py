@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 
 from ssargsim import seeding
+from ssargsim.bench import metrics
 from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.figures import completion_bars
 from ssargsim.bench.harness import RunFolder, run_benchmark
-from ssargsim.bench import metrics
 from ssargsim.bench.metrics import OVERALL
 from ssargsim.bench.panels import write_panel
 from ssargsim.bench.records import RoundRecord

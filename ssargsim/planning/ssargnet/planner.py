@@ -50,8 +50,9 @@ class GroundTruthSegmenter:
 
 
 class SSNetSegmenter:
-    """SS-Net's masks of an observation (RGB, plus the robust depth for an RGB-D network), the
-    detections scoring at least `score_threshold` (0–1)."""
+    """A segmentation network's masks of an observation (SS-Net, or the Mask R-CNN rival with
+    `weights="maskrcnn"`; RGB, plus the robust depth for an RGB-D network), the detections scoring
+    at least `score_threshold` (0–1)."""
 
     def __init__(self, weights: str | Path = "ssnet", score_threshold: float = 0.5) -> None:
         from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
