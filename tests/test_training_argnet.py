@@ -66,10 +66,13 @@ def test_a_few_steps_train_checkpoint_and_resume(data, tmp_path):
     log = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
     assert [entry["step"] for entry in log] == [2, 4]
     longer = TrainConfig(channels=8, size=96, batch_size=2, steps=4, checkpoint_every=2, validate_every=2, seed=2)
-    with pytest.raises(ConfigError, match="another configuration"):
+    with pytest.raises(ConfigError, match=r"another configuration \(seed differ"):
         train(data, out, longer, progress=False)
     again = train(data, out, config, progress=False)  # finished: resumes at step 4, does nothing more
     assert again["step"] == 4
+    other_threads = TrainConfig(channels=8, size=96, batch_size=2, steps=4, checkpoint_every=2, validate_every=2,
+                                seed=1, threads=1)  # how a piece runs may change between pieces
+    assert train(data, out, other_threads, progress=False)["step"] == 4
 
 
 def test_training_configs_are_checked():

@@ -32,7 +32,7 @@ from tqdm import tqdm
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
 from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, MissingDataError
-from ssargsim.training.config import TrainConfig
+from ssargsim.training.config import RESUMABLE_CHANGES, TrainConfig
 from ssargsim.perception.weights_file import save_atomic
 from ssargsim.training.run_folder import record_data_and_command
 from ssargsim.perception.grasping.config import DecodeConfig, LossConfig
@@ -144,8 +144,12 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     bn_set = JacquardImages(data / "train", config.size, config.depth, False, decode.width_scale, config.seed)
     out.mkdir(parents=True, exist_ok=True)
     config_path = out / "config.json"
-    if config_path.exists() and json.loads(config_path.read_text()) != asdict(config):
-        raise ConfigError(f"{out} holds a training run with another configuration; resume it with the same one")
+    if config_path.exists():
+        previous = json.loads(config_path.read_text())
+        differ = sorted(k for k, v in asdict(config).items() if k not in RESUMABLE_CHANGES and previous.get(k) != v)
+        if differ:
+            raise ConfigError(f"{out} holds a training run with another configuration ({', '.join(differ)} differ); "
+                              "resume it with the same arguments or use another --out")
     config_path.write_text(json.dumps(asdict(config), indent=1))
     card = record_data_and_command(out, data, command)
     scenes = (card or {}).get("config", {})  # the data's view is the network's (the paper's by default)

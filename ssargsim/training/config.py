@@ -9,6 +9,9 @@ from ssargsim.errors import ConfigError
 from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
 
 MODELS = ("argnet", "baseline", "grconvnet")
+RESUMABLE_CHANGES = ("max_minutes", "threads")
+"""Fields a resumed piece may change: they set how long and on how many threads a piece runs,
+not what it learns."""
 
 
 @dataclass(frozen=True)
