@@ -9,13 +9,17 @@ from ssargsim.geometry import backproject, transform_points
 from ssargsim.planning.observation import Observation
 
 
-def depth_to_points(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, stride: int = 1) -> np.ndarray:
-    """Every pixel of a depth image (m) as a base-frame point, (H//stride, W//stride, 3); NaN if invalid."""
+def depth_to_points(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, stride: int = 1,
+                    where: np.ndarray | None = None) -> np.ndarray:
+    """Every pixel of a depth image (m) as a base-frame point, (H//stride, W//stride, 3); NaN if
+    invalid. `where` (H, W) bool: back-project only those pixels (NaN elsewhere), which is faster
+    when they are few."""
     d = depth[::stride, ::stride].astype(np.float64)
-    v, u = np.mgrid[0 : depth.shape[0] : stride, 0 : depth.shape[1] : stride]
-    cam = backproject(np.stack([u.ravel(), v.ravel()], axis=1), d.ravel(), K)  # Eq. 9
-    base = transform_points(T_base_camera, cam).reshape(*d.shape, 3)
-    base[d <= 0] = np.nan
+    keep = d > 0 if where is None else (d > 0) & where[::stride, ::stride]
+    v, u = np.nonzero(keep)
+    base = np.full((*d.shape, 3), np.nan)
+    cam = backproject(np.stack([u * stride, v * stride], axis=1), d[v, u], K)  # Eq. 9
+    base[v, u] = transform_points(T_base_camera, cam)
     return base
 
 

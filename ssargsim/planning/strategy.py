@@ -24,17 +24,18 @@ def object_heights(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], m
     """Height (m, base frame) of each object id with at least `min_points` valid points.
 
     points: (H, W, 3) base-frame points, NaN where the depth is invalid; labels: (H, W) int, the
-    object id of each pixel (a segmentation, ground truth or predicted), 0 for none.
+    object id of each pixel (a segmentation, ground truth or predicted), 0 for none (ids are > 0).
     """
+    ids = [int(object_id) for object_id in ids]
     if points.shape[:2] != labels.shape or points.ndim != 3 or points.shape[2] != 3:
         raise InputError(f"points {points.shape} and labels {labels.shape}: expected (H, W, 3) and (H, W)")
-    valid = np.isfinite(points[..., 0])
-    heights = {}
-    for object_id in ids:
-        mask = (labels == object_id) & valid
-        if mask.sum() >= min_points:
-            heights[int(object_id)] = float(np.percentile(points[mask][:, 2], HEIGHT_PERCENTILE))
-    return heights
+    valid = np.isfinite(points[..., 0]) & (labels != 0)
+    found, z = labels[valid], points[valid][:, 2]
+    order = np.argsort(found, kind="stable")
+    found, z = found[order], z[order]
+    starts, ends = np.searchsorted(found, ids, side="left"), np.searchsorted(found, ids, side="right")
+    return {object_id: float(np.percentile(z[start:end], HEIGHT_PERCENTILE))
+            for object_id, start, end in zip(ids, starts, ends) if end - start >= min_points}
 
 
 def highest_first(heights: Mapping[int, float], failures: Mapping[int, int] | None = None,

@@ -83,8 +83,8 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
     for k, mask in enumerate(masks, start=1):
         labels[mask & (labels == 0)] = k
     stride = config.height_stride
-    points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, stride)
-    heights = object_heights(points, labels[::stride, ::stride], range(1, len(masks) + 1))
+    points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, stride, where=labels > 0)
+    heights = object_heights(points, labels[::stride, ::stride], list(range(1, len(masks) + 1)))
     order = highest_first(heights) if config.collision_free else sorted(heights)
     view = frame_view(frame, network.size)
     timing["strategy"] = time.perf_counter() - start
