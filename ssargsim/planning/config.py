@@ -125,8 +125,12 @@ class CascadeConfig:
     """Peaks per target and the lowest quality kept."""
     max_targets: int = 6
     """Targets given to the grasp network per cycle, at most (in strategy order)."""
-    max_grasps: int = 8
-    """Grasps returned per cycle, best first (the executor tries them until one is reachable)."""
+    max_grasps: int = 3
+    """Grasps returned per cycle, best first (the executor tries them until one is reachable).
+    With the strategy the network stops at the first targets (in height order) that give this
+    many, so each further grasp can cost a forward pass. In the paper-profile Table III at 8
+    (1105 attempts) the executor never went past the third candidate; 3 cut the response time
+    by the passes of about two targets."""
     min_mask_pixels: int = 150
     """Masks with fewer valid-depth pixels are dropped (frame pixels)."""
     height_stride: int = 2
