@@ -56,6 +56,24 @@ def test_the_strategy_grasps_the_highest_object_first_inside_its_mask():
     assert first.width == pytest.approx(30 * 160 / 64 * 0.42 / 500.0, rel=1e-6)
 
 
+def test_a_target_failed_on_twice_goes_last():
+    frame, masks = _frame()
+    fingers = Fingers(lambda gap: 0.02)
+    on_high = np.array(plan_cascade(frame, masks, _network(), CascadeConfig(), fingers)[0].info["surface_point"])
+    once = plan_cascade(frame, masks, _network(), CascadeConfig(), fingers, misses=[on_high])
+    assert once[0].info["mask_index"] == 1 and once[0].info["failures_near"] == 1  # one failure: still first
+    twice = plan_cascade(frame, masks, _network(), CascadeConfig(), fingers, misses=[on_high, on_high])
+    assert twice[0].info["mask_index"] == 0 and twice[-1].info["mask_index"] == 1
+    beside = on_high + [0.0, 0.0, 0.05]  # 5 cm above it: no object's points within 2 cm
+    assert plan_cascade(frame, masks, _network(), CascadeConfig(), fingers, misses=[beside] * 2)[0].info["mask_index"] == 1
+    forgetful = CascadeConfig(give_up_after=None)
+    assert plan_cascade(frame, masks, _network(), forgetful, fingers, misses=[on_high] * 2)[0].info["mask_index"] == 1
+    # without the strategy the larger, lower box leads; failed twice, it goes after the other
+    no_cf = CascadeConfig(collision_free=False)
+    on_low = np.array(plan_cascade(frame, masks, _network(), no_cf, fingers)[0].info["surface_point"])
+    assert plan_cascade(frame, masks, _network(), no_cf, fingers, misses=[on_low] * 2)[0].info["mask_index"] == 1
+
+
 def test_without_the_strategy_the_global_quality_maximum_goes_first():
     frame, masks = _frame()
     grasps = plan_cascade(frame, masks, _network(), CascadeConfig(collision_free=False))
@@ -144,3 +162,25 @@ def test_a_network_trained_on_the_object_view_is_fed_that_view():
     side = round(0.1 * 500.0 / 0.42)  # the object view: 0.1 m at the high box's depth
     assert first.info["opening_px"] == pytest.approx(30 * side / 64)
     assert first.width == pytest.approx(30 * side / 64 * 0.42 / 500.0, rel=1e-6)
+
+
+def test_the_planner_remembers_where_its_grasps_failed():
+    from ssargsim.planning.observation import Feedback, Observation
+    from ssargsim.planning.ssargnet.planner import CascadePlanner
+
+    frame, masks = _frame()
+
+    class _Fixed:
+        def masks(self, observation):
+            return masks
+
+    observation = Observation(frame.rgb, frame.depth, K, T_BASE_CAMERA, (0.0, 0.0), (0.1, 0.08))
+    planner = CascadePlanner(_Fixed(), network=_network())
+    first = planner.plan(observation)[0]
+    assert first.info["mask_index"] == 1
+    planner.feedback(Feedback(0, first, success=True))  # a success, or no grasp executed: nothing to remember
+    planner.feedback(Feedback(1, None, success=False))
+    planner.feedback(Feedback(2, first, success=False))
+    assert planner.plan(observation)[0].info["mask_index"] == 1
+    planner.feedback(Feedback(3, first, success=False))
+    assert planner.plan(observation)[0].info["mask_index"] == 0

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ssargsim.errors import InputError
-from ssargsim.planning.strategy import highest_first, object_heights
+from ssargsim.planning.strategy import highest_first, misses_near, object_heights
 
 
 def _scene() -> tuple[np.ndarray, np.ndarray]:
@@ -31,6 +31,17 @@ def test_the_highest_goes_first_and_given_up_objects_last():
     heights = {1: 0.03, 2: 0.08, 3: 0.05}
     assert highest_first(heights) == [2, 3, 1]
     assert highest_first(heights, {2: 2, 3: 1}, give_up_after=2) == [3, 1, 2]
+
+
+def test_failures_count_for_the_objects_near_their_surface_points():
+    points, labels = _scene()
+    points[..., 0] = np.arange(6)[None, :] * 0.01  # x = 1 cm per column: object 1 at 0-1, 2 at 2-3, 3 at 4-5 cm
+    near_2 = np.array([0.025, 0.0, 0.08])  # between object 2's columns, on its top
+    on_3 = np.array([0.045, 0.0, 0.05])  # 5 mm from object 3's columns; object 2's nearest point is 3.4 cm away
+    assert misses_near(points, labels, [1, 2, 3], [near_2, near_2], radius=0.01) == {2: 2}
+    assert misses_near(points, labels, [1, 2, 3], [on_3, near_2], radius=0.01) == {2: 1, 3: 1}
+    assert misses_near(points, labels, [1, 2], [on_3], radius=0.03) == {}  # object 2: 3.35 cm
+    assert misses_near(points, labels, [1, 2, 3], [], radius=0.01) == {}
 
 
 def test_shapes_are_checked():

@@ -131,6 +131,13 @@ class CascadeConfig:
     many, so each further grasp can cost a forward pass. In the paper-profile Table III at 8
     (1105 attempts) the executor never went past the third candidate; 3 cut the response time
     by the passes of about two targets."""
+    give_up_after: int | None = 2
+    """Failed grasps near a target (this episode) after which it goes to the back of the order,
+    tried only when nothing else is left (with or without the strategy); None: no memory, as in
+    the paper. The robot knows where it grasped and whether it holds something, not which
+    object it touched: a failure counts for the targets within `miss_radius` of its surface point."""
+    miss_radius: float = 0.02
+    """How near (m) a failed grasp's surface point lies to a target's points to count as its failure."""
     min_mask_pixels: int = 150
     """Masks with fewer valid-depth pixels are dropped (frame pixels)."""
     height_stride: int = 2
@@ -147,6 +154,11 @@ class CascadeConfig:
         for name in ("collision_free", "fixed_width", "normal_on_target"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"CascadeConfig.{name} = {getattr(self, name)!r}; it must be True or False")
+        if self.give_up_after is not None and (isinstance(self.give_up_after, bool) or not isinstance(self.give_up_after, int)
+                                               or self.give_up_after < 1):
+            raise ConfigError(f"CascadeConfig.give_up_after = {self.give_up_after!r}; give an integer >= 1 or None")
+        if not self.miss_radius > 0.0:
+            raise ConfigError(f"CascadeConfig.miss_radius = {self.miss_radius!r}; it must be > 0 m")
         for name in ("max_targets", "max_grasps", "min_mask_pixels", "height_stride"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

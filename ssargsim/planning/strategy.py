@@ -5,12 +5,14 @@ objects are ordered by height, the highest first: an object's height is the 95th
 the base-frame z (metres, table top at 0) of its visible points. An object a planner has already
 failed on `give_up_after` times goes to the back of the order. (The other two parts of the
 strategy, keeping the grasp inside the target's mask and closing to the predicted width rather
-than the full stroke, are each planner's to apply: they depend on how it finds grasps.)
+than the full stroke, are each planner's to apply: they depend on how it finds grasps.) A planner
+that does not know object ids counts its failures by place: `misses_near` counts the failed
+grasps' surface points that lie near each object's points.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -36,6 +38,25 @@ def object_heights(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], m
     starts, ends = np.searchsorted(found, ids, side="left"), np.searchsorted(found, ids, side="right")
     return {object_id: float(np.percentile(z[start:end], HEIGHT_PERCENTILE))
             for object_id, start, end in zip(ids, starts, ends) if end - start >= min_points}
+
+
+def misses_near(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], misses: Sequence[np.ndarray],
+                radius: float) -> dict[int, int]:
+    """How many of the failed grasps' surface points `misses` (base frame, m) lie within `radius`
+    (m) of each object's points (points and labels as in `object_heights`); objects with none are
+    left out."""
+    if not len(misses):
+        return {}
+    misses = np.asarray(misses, dtype=float).reshape(-1, 3)
+    valid = np.isfinite(points).all(axis=-1)
+    counts = {}
+    for object_id in ids:
+        own = points[(labels == object_id) & valid]
+        if len(own):
+            near = np.linalg.norm(own[None, :, :] - misses[:, None, :], axis=2).min(axis=1) < radius
+            if near.any():
+                counts[int(object_id)] = int(near.sum())
+    return counts
 
 
 def highest_first(heights: Mapping[int, float], failures: Mapping[int, int] | None = None,

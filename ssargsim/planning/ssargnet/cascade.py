@@ -18,6 +18,7 @@ response time, from the captured frames to the 7-DoF grasp).
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +32,7 @@ from ssargsim.planning.pointcloud import depth_to_points
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.planning.ssargnet.view import SquareView, object_view, workspace_view
-from ssargsim.planning.strategy import highest_first, object_heights
+from ssargsim.planning.strategy import highest_first, misses_near, object_heights
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
 
@@ -68,10 +69,12 @@ def frame_view(frame: Frame, size: int) -> SquareView:
 
 
 def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
-                 fingers: Fingers | None = None, segmentation_s: float = 0.0) -> list[Grasp]:
+                 fingers: Fingers | None = None, segmentation_s: float = 0.0,
+                 misses: Sequence[np.ndarray] = ()) -> list[Grasp]:
     """Ranked 7-DoF grasps (base frame) of a frame and its object masks (K, H, W) bool.
 
-    `segmentation_s` is the time the masks took (reported in each grasp's timing).
+    `segmentation_s` is the time the masks took (reported in each grasp's timing); `misses` are
+    the surface points (base frame, m) of the episode's failed grasps (`config.give_up_after`).
     """
     masks = np.asarray(masks, dtype=bool)
     if masks.ndim != 3 or masks.shape[1:] != frame.depth.shape:
@@ -85,7 +88,10 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
     stride = config.height_stride
     points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, stride, where=labels > 0)
     heights = object_heights(points, labels[::stride, ::stride], list(range(1, len(masks) + 1)))
-    order = highest_first(heights) if config.collision_free else sorted(heights)
+    failures = misses_near(points, labels[::stride, ::stride], heights, misses, config.miss_radius)
+    given_up = {t for t, n in failures.items() if config.give_up_after is not None and n >= config.give_up_after}
+    order = (highest_first(heights, failures, config.give_up_after) if config.collision_free
+             else sorted(heights, key=lambda target: target in given_up))
     view = frame_view(frame, network.size)
     timing["strategy"] = time.perf_counter() - start
     per_target: list[list[Grasp]] = []
@@ -114,6 +120,7 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
             if opening is not None:
                 grasp = Grasp(grasp.position, grasp.rotvec, opening, grasp.quality, None, grasp.info)
             grasp.info.update({"mask_index": int(target - 1), "height_m": heights[target],
+                               "failures_near": failures.get(target, 0),
                                "opening_px": float(width) * view.scale})
             found.append(grasp)
         timing["pose"] += time.perf_counter() - clock
@@ -122,8 +129,8 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
         if config.collision_free and sum(map(len, per_target)) >= config.max_grasps:
             break
     grasps = [g for found in per_target for g in found]
-    if not config.collision_free:
-        grasps.sort(key=lambda g: -g.quality)  # the global maximum of quality over all targets
+    if not config.collision_free:  # the global maximum of quality over all targets (given-up ones last)
+        grasps.sort(key=lambda g: (g.info["mask_index"] + 1 in given_up, -g.quality))
     timing["response"] = sum(timing.values())
     for grasp in grasps:
         grasp.info["timing"] = dict(timing)

@@ -23,7 +23,7 @@ import numpy as np
 from ssargsim.grasp import Grasp
 from ssargsim.planning.config import CascadeConfig, PoseConfig
 from ssargsim.planning.context import PlannerContext
-from ssargsim.planning.observation import Observation, Privilege
+from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.registry import register_planner
 from ssargsim.sim.gripper import calibrate_gripper
@@ -88,6 +88,13 @@ class CascadePlanner:
         self.segmenter = segmenter
         self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)))
         self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
+        self._misses: list[np.ndarray] = []
+
+    def feedback(self, feedback: Feedback) -> None:
+        """Harness hook: remembers where (base frame) an executed grasp failed, so that a target
+        failed on `config.give_up_after` times goes to the back of the order."""
+        if feedback.grasp is not None and not feedback.success and "surface_point" in feedback.grasp.info:
+            self._misses.append(np.asarray(feedback.grasp.info["surface_point"], dtype=float))
 
     def plan(self, observation: Observation) -> list[Grasp]:
         """Ranked 7-DoF grasps; each carries `info["timing"]` (seconds per stage, `response`)."""
@@ -97,7 +104,7 @@ class CascadePlanner:
         masks = self.segmenter.masks(observation)
         segmentation_s = time.perf_counter() - start
         return plan_cascade(observation_frame(observation), masks, self.network, self.config, self._fingers,
-                            segmentation_s)
+                            segmentation_s, self._misses)
 
 
 def _ss_argnet(config: CascadeConfig, segmentation: str = "ssnet") -> type[CascadePlanner]:
