@@ -128,7 +128,14 @@ def test_the_grconvnet_rival_grasps_the_whole_scene_top_down_by_quality():
     assert masks[1][int(round(v)), int(round(u))]  # the nearest surface: the high box
     for grasp in grasps:
         np.testing.assert_allclose(grasp.approach, [0.0, 0.0, -1.0], atol=1e-9)
-    assert "response" in grasps[0].info["timing"]
+    assert "response" in grasps[0].info["timing"] and len(grasps) <= planner.config.max_grasps
+    from ssargsim.planning.observation import Feedback
+
+    for attempt in range(2):  # two failures at the best peak: the peaks near it go last
+        planner.feedback(Feedback(attempt, grasps[0], success=False))
+    again = planner.plan(observation)
+    failed = np.asarray(grasps[0].info["surface_point"])
+    assert np.linalg.norm(np.asarray(again[0].info["surface_point"]) - failed) >= planner.config.miss_radius
 
 
 def test_ss_argnet_plans_a_cycle_on_ss_net_masks(tmp_path):

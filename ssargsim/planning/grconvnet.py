@@ -3,8 +3,10 @@
 No segmentation and no separation: the robust depth of the whole 240 x 240 workspace view goes
 into the network (GR-ConvNet's own use: one map for the scene), the highest-quality peaks of the
 scene are the grasps, best first, each converted top-down (`PoseConfig(align_normal=False)`) by
-`ssargsim.planning.pose`. The shipped GR-ConvNet weights (`assets/weights/grconvnet.pt`) are
-used unless it is built with others. Not privileged.
+`ssargsim.planning.pose`. Like the cascade it remembers where its grasps failed (harness
+feedback): a peak within `miss_radius` of `give_up_after` failed grasps goes last. The shipped
+GR-ConvNet weights (`assets/weights/grconvnet.pt`) are used unless it is built with others. Not
+privileged.
 """
 
 from __future__ import annotations
@@ -20,13 +22,16 @@ from ssargsim.errors import GeometryError
 from ssargsim.grasp import Grasp
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.context import PlannerContext
-from ssargsim.planning.observation import Observation, Privilege
+from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.registry import register_planner
 from ssargsim.sim.gripper import calibrate_gripper
 
 if TYPE_CHECKING:
     from ssargsim.perception.grasping.weights import GraspNetwork
+
+PEAKS_PER_GRASP = 3
+"""Peaks decoded per grasp returned: spares for the peaks near failed grasps, which go last."""
 
 
 @register_planner("grconvnet")
@@ -43,9 +48,15 @@ class GRConvNetPlanner:
         self.context = context or PlannerContext()
         base = config or CascadeConfig()
         self.config = replace(base, collision_free=False, pose=replace(base.pose, align_normal=False),
-                              decode=replace(base.decode, max_grasps=base.max_grasps))
+                              decode=replace(base.decode, max_grasps=PEAKS_PER_GRASP * base.max_grasps))
         self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)))
         self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
+        self._misses: list[np.ndarray] = []
+
+    def feedback(self, feedback: Feedback) -> None:
+        """Harness hook: remembers where (base frame) an executed grasp failed."""
+        if feedback.grasp is not None and not feedback.success and "surface_point" in feedback.grasp.info:
+            self._misses.append(np.asarray(feedback.grasp.info["surface_point"], dtype=float))
 
     def plan(self, observation: Observation) -> list[Grasp]:
         """Up to `max_grasps` top-down grasps over the whole scene, the best quality first."""
@@ -68,6 +79,13 @@ class GRConvNetPlanner:
                                          frame.T_base_camera, self.config.pose, self._fingers, float(quality)))
             except GeometryError:
                 continue
+        if self.config.give_up_after is not None and self._misses:
+            misses = np.asarray(self._misses)
+            for grasp in grasps:
+                distances = np.linalg.norm(misses - np.asarray(grasp.info["surface_point"]), axis=1)
+                grasp.info["failures_near"] = int((distances < self.config.miss_radius).sum())
+            grasps.sort(key=lambda g: g.info["failures_near"] >= self.config.give_up_after)  # stable: by quality
+        grasps = grasps[: self.config.max_grasps]
         timing = {"grasp": grasp_s, "pose": time.perf_counter() - clock}
         timing["response"] = sum(timing.values())
         for grasp in grasps:
