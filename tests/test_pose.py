@@ -36,6 +36,10 @@ def test_a_flat_top_gives_a_top_down_grasp_at_the_hand_computed_point():
     np.testing.assert_allclose(grasp.approach, [0.0, 0.0, -1.0], atol=1e-9)
     np.testing.assert_allclose(abs(grasp.rotation[:, 0] @ [1.0, 0.0, 0.0]), 1.0, atol=1e-9)
     assert grasp.width == pytest.approx(80.0 * 0.45 / FX)
+    unchanged = grasp_pose([100.0, 80.0], 0.0, 80.0, _plane(0.05), K, T_BASE_CAMERA, PoseConfig(min_width=0.06))
+    assert unchanged.width == pytest.approx(80.0 * 0.45 / FX)  # 72 mm: above the floor
+    narrow = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.05), K, T_BASE_CAMERA, PoseConfig(min_width=0.06))
+    assert narrow.width == pytest.approx(0.06)  # 40 px at 0.45 m is 36 mm, raised to the floor
 
 
 def test_a_tilted_low_grasp_clears_the_table_over_the_whole_closing_sweep():
@@ -114,6 +118,8 @@ def test_bad_centres_and_configs_are_refused():
         grasp_pose([100.0, 80.0], 0.0, 40.0, hole, K, T_BASE_CAMERA)
     with pytest.raises(ConfigError, match="max_tilt"):
         PoseConfig(max_tilt=2.0)
+    with pytest.raises(ConfigError, match="min_width"):
+        PoseConfig(min_width=0.2)
 
 
 def test_without_a_table_the_tcp_is_not_lifted():

@@ -84,6 +84,8 @@ class PoseConfig:
     """Half size (px) of the window whose median valid depth is the centre's depth."""
     max_tilt: float = np.deg2rad(30.0)
     """Largest angle between the approach and straight down."""
+    min_width: float = 0.0
+    """The narrowest opening (m) a grasp is given; a predicted width below it is raised to it."""
     grasp_depth: float = 0.025
     """How far the TCP goes beyond the grasp point along the approach (m)."""
     table_clearance: float = 0.002
@@ -101,6 +103,8 @@ class PoseConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ConfigError(f"PoseConfig.{name} = {value!r}; it must be an integer >= 0 px")
+        if not 0.0 <= self.min_width <= GRIPPER_MAX_WIDTH:
+            raise ConfigError(f"PoseConfig.min_width = {self.min_width!r}; it must be in [0, {GRIPPER_MAX_WIDTH}] m")
         if not self.normal_radius > 0.0 or self.grasp_depth < 0.0 or self.table_clearance < 0.0:
             raise ConfigError(f"PoseConfig: normal_radius > 0 and grasp_depth, table_clearance >= 0 m; got {self}")
         if not 0.0 <= self.max_tilt <= np.pi / 2:

@@ -126,7 +126,7 @@ def grasp_pose(
     points = points[np.isfinite(points).all(axis=1)]
     approach = approach_direction(points, centre, camera, config)
     rotation = gripper_rotation(approach, end_a - end_b)
-    width = float(np.clip(np.linalg.norm(end_a - end_b), 0.0, GRIPPER_MAX_WIDTH))
+    width = float(np.clip(np.linalg.norm(end_a - end_b), config.min_width, GRIPPER_MAX_WIDTH))
     tcp = centre + approach * config.grasp_depth
     if config.table_height is not None:
         lowest = tcp[2] if fingers is None else fingers.lowest_tip(tcp, rotation, width)
