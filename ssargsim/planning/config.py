@@ -85,7 +85,8 @@ class PoseConfig:
     max_tilt: float = np.deg2rad(30.0)
     """Largest angle between the approach and straight down."""
     min_width: float = 0.0
-    """The narrowest opening (m) a grasp is given; a predicted width below it is raised to it."""
+    """The narrowest opening (m) a grasp is given; a predicted width below it is raised to it.
+    0 (none) by default: a 6 cm floor gave 33.3 against 32.7 % on 20 tuning rounds (offset 0)."""
     grasp_depth: float = 0.025
     """How far the TCP goes beyond the grasp point along the approach (m)."""
     table_clearance: float = 0.002
@@ -132,14 +133,16 @@ class CascadeConfig:
     max_grasps: int = 3
     """Grasps returned per cycle, best first (the executor tries them until one is reachable).
     With the strategy the network stops at the first targets (in height order) that give this
-    many, so each further grasp can cost a forward pass. In the paper-profile Table III at 8
-    (1105 attempts) the executor never went past the third candidate; 3 cut the response time
-    by the passes of about two targets."""
+    many; a target gives about one peak, so each further grasp costs about one forward pass. In
+    the paper-profile Table III at 8 (1105 attempts) the executor never went past the third
+    candidate; 3 halved the grasp stage (`benchmarks/response_time.py`)."""
     give_up_after: int | None = 2
     """Failed grasps near a target (this episode) after which it goes to the back of the order,
     tried only when nothing else is left (with or without the strategy); None: no memory, as in
     the paper. The robot knows where it grasped and whether it holds something, not which
-    object it touched: a failure counts for the targets within `miss_radius` of its surface point."""
+    object it touched: a failure counts for the targets within `miss_radius` of its surface point.
+    Before it, a target missed five times or more was taken 5 % of the time (307 attempts of
+    Table III's 1105). Tuning seeds (offset 0, paper profile): C_R 27.2 % without, 27.9 % with it."""
     miss_radius: float = 0.02
     """How near (m) a failed grasp's surface point lies to a target's points to count as its failure."""
     min_mask_pixels: int = 150
