@@ -25,6 +25,7 @@ from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.registry import register_planner
+from ssargsim.planning.strategy import failed_surface_point
 from ssargsim.sim.gripper import calibrate_gripper
 
 if TYPE_CHECKING:
@@ -55,8 +56,8 @@ class GRConvNetPlanner:
 
     def feedback(self, feedback: Feedback) -> None:
         """Harness hook: remembers where (base frame) an executed grasp failed."""
-        if feedback.grasp is not None and not feedback.success and "surface_point" in feedback.grasp.info:
-            self._misses.append(np.asarray(feedback.grasp.info["surface_point"], dtype=float))
+        if (point := failed_surface_point(feedback)) is not None:
+            self._misses.append(point)
 
     def plan(self, observation: Observation) -> list[Grasp]:
         """Up to `max_grasps` top-down grasps over the whole scene, the best quality first."""

@@ -17,6 +17,7 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 
 from ssargsim.errors import InputError
+from ssargsim.planning.observation import Feedback
 
 HEIGHT_PERCENTILE = 95.0
 """The percentile of an object's point heights that stands for its height (robust to stray points)."""
@@ -38,6 +39,13 @@ def object_heights(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], m
     starts, ends = np.searchsorted(found, ids, side="left"), np.searchsorted(found, ids, side="right")
     return {object_id: float(np.percentile(z[start:end], HEIGHT_PERCENTILE))
             for object_id, start, end in zip(ids, starts, ends) if end - start >= min_points}
+
+
+def failed_surface_point(feedback: Feedback) -> np.ndarray | None:
+    """The surface point (base frame, m) of an executed grasp that failed; None otherwise."""
+    if feedback.grasp is None or feedback.success or "surface_point" not in feedback.grasp.info:
+        return None
+    return np.asarray(feedback.grasp.info["surface_point"], dtype=float)
 
 
 def misses_near(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], misses: Sequence[np.ndarray],

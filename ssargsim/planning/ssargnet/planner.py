@@ -26,6 +26,7 @@ from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.registry import register_planner
+from ssargsim.planning.strategy import failed_surface_point
 from ssargsim.sim.gripper import calibrate_gripper
 
 if TYPE_CHECKING:
@@ -93,8 +94,8 @@ class CascadePlanner:
     def feedback(self, feedback: Feedback) -> None:
         """Harness hook: remembers where (base frame) an executed grasp failed, so that a target
         failed on `config.give_up_after` times goes to the back of the order."""
-        if feedback.grasp is not None and not feedback.success and "surface_point" in feedback.grasp.info:
-            self._misses.append(np.asarray(feedback.grasp.info["surface_point"], dtype=float))
+        if (point := failed_surface_point(feedback)) is not None:
+            self._misses.append(point)
 
     def plan(self, observation: Observation) -> list[Grasp]:
         """Ranked 7-DoF grasps; each carries `info["timing"]` (seconds per stage, `response`)."""
