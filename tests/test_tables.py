@@ -137,8 +137,14 @@ def test_table4_runs_its_groups_and_the_ablation_report_reads_only_the_stacked_o
     out = tmp_path / "t4"
     pair = ("oracle-geometric", "oracle")
     results = tables.write_table4(out, pair, tables.profile("quick"), scenario_file=tiny_file, progress=False)
-    assert set(results) == set(pair) and all(list(rows) == list(tables.TABLE4_GROUPS) for rows in results.values())
+    assert set(results) == set(pair)
+    assert all(list(rows) == [*tables.TABLE4_GROUPS, "overall"] for rows in results.values())
+    assert results["oracle"]["overall"]["rounds"] == len(tables.TABLE4_GROUPS)
+    written = json.loads((out / "table4.json").read_text())
+    assert written["_paired"]["reference"] == "oracle-geometric"  # no ss-argnet: the first planner
+    assert written["_paired"]["planners"]["oracle"]["paired_rounds"] == len(tables.TABLE4_GROUPS)
     assert "not run here" in (out / "table4.md").read_text()
+    assert "minus `oracle-geometric`, paired" in (out / "table4.md").read_text()
     assert not (out / "collision_ablation.md").exists()  # Table IV writes it only with both cascade arms
     report = tables.collision_ablation_report(out, tables.profile("quick"), 0, pair)
     assert report["paired_difference"]["paired_rounds"] == len(tables.STACKED_GROUPS)

@@ -235,7 +235,7 @@ def _dof(planner: str) -> str:
 
 
 def _table4(results: dict[str, Any]) -> str:
-    planners = {p: rows for p, rows in results.items() if p != "_provenance" and isinstance(rows, dict)}
+    planners = {p: rows for p, rows in results.items() if not p.startswith("_") and isinstance(rows, dict)}
     groups = list(dict.fromkeys(g for rows in planners.values() for g in rows))
     lines = []
     for planner, rows in planners.items():

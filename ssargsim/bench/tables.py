@@ -202,37 +202,69 @@ def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0,
     return rows
 
 
-def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_offset: int) -> str:
-    """Table IV: each planner's C_R on the stacked, unknown and both groups, then the paper's rows."""
-    lines = ["| Method | Privileged | DoF | " + " | ".join(f"{g} C_R [95 %]" for g in TABLE4_GROUPS) + " |",
-             "|---|---|---:|" + "---:|" * len(TABLE4_GROUPS)]
+def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_offset: int,
+                    paired: dict[str, dict] | None = None, reference: str | None = None) -> str:
+    """Table IV: each planner's C_R on the stacked, unknown and both groups and on all three
+    pooled, its paired difference against `reference` (`paired`: planner -> `paired_difference`),
+    then the paper's rows."""
+    paired = paired or {}
+    lines = ["| Method | Privileged | DoF | " + " | ".join(f"{g} C_R [95 %]" for g in TABLE4_GROUPS)
+             + f" | all three C_R [95 %] | minus `{reference}`, paired [95 %] |",
+             "|---|---|---:|" + "---:|" * (len(TABLE4_GROUPS) + 2)]
     for planner, rows in results.items():
-        cells = [f"{format_value(rows[g], 'completion_rate')} {format_interval(rows[g])}" if g in rows else "n/a" for g in TABLE4_GROUPS]
+        cells = [f"{format_value(rows[g], 'completion_rate')} {format_interval(rows[g])}" if g in rows else "n/a"
+                 for g in (*TABLE4_GROUPS, OVERALL)]
+        d = paired.get(planner)
+        cells.append("n/a" if d is None else f"{100 * d['difference']:+.1f} [{100 * d['ci95_low']:+.1f}, "
+                     f"{100 * d['ci95_high']:+.1f}] ({d['paired_rounds']} rounds)")
         privileged = any(s.get("privileged") for s in rows.values())
         lines.append(f"| `{planner}` (run here) | {'yes' if privileged else 'no'} | {degrees_of_freedom(planner)} | "
                      + " | ".join(cells) + " |")
-    lines += ["", "Reported in the paper (real robot; **not run here**):", "",
+    lines += ["", "Paired: C_R minus the reference's over the rounds both ran (same scenes), with its 95 % paired "
+              "cluster-bootstrap interval.", "",
+              "Reported in the paper (real robot; **not run here**):", "",
               "| Method | Stacked | Unknown | DoF | C_R |", "|---|---|---|---:|---:|"]
     lines += [f"| {m} | {'yes' if s else '-'} | {'yes' if u else '-'} | {d} | {100 * c:.1f} % |" for m, s, u, d, c in PAPER_TABLE4]
     return (f"# Table IV — profile `{chosen.name}`, seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n")
+
+
+def _group_rounds(out: Path, planner: str, names: Sequence[str]) -> list[RoundRecord]:
+    """The finished rounds of `planner`'s run folder under `out/runs` in the groups `names`."""
+    return [r for r in RunFolder(Path(out) / "runs" / planner).finished_rounds() if r.scenario in names]
+
+
+def pooled_summaries(out: Path, planner: str, names: Sequence[str]) -> dict[str, dict]:
+    """`planner`'s metrics per group of `names` and over them all (OVERALL), from its run folder
+    under `out/runs`, whatever other groups it holds."""
+    rounds = _group_rounds(out, planner, names)
+    done = {r.key for r in rounds}
+    attempts = [a for a in RunFolder(Path(out) / "runs" / planner).attempts() if (a.scenario, a.round) in done]
+    by_scenario = metrics.summarize_by_scenario(attempts, rounds)
+    return {g: by_scenario[g] for g in [*names, OVERALL] if g in by_scenario}
 
 
 def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offset: int = 0, workers: int = 1,
                  config: HarnessConfig = HarnessConfig(), progress: bool = True,
                  scenario_file: Path | None = None, executor: str = "local",
                  ray_address: str | None = None) -> dict[str, dict[str, dict]]:
-    """Runs every planner on Table IV's groups; writes table4.md, table4.csv, table4.json, and the
-    collision ablation's report from the same rounds when both of its planners ran."""
+    """Runs every planner on Table IV's groups; writes table4.md, table4.csv, table4.json (planner ->
+    group -> metrics, OVERALL the three pooled; `_paired`: each planner minus `ss-argnet`, or the
+    first planner, over the rounds both ran), and the collision ablation's report from the same
+    rounds when both of its planners ran."""
     scenarios = groups(TABLE4_GROUPS, chosen, seed_offset, scenario_file)
-    summaries = run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
-    results = {p: {g: s for g, s in table3_rows(summary, TABLE4_GROUPS).items() if g != OVERALL}
-               for p, summary in summaries.items()}
+    run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
     out = Path(out)
-    (out / "table4.md").write_text(table4_markdown(results, chosen, seed_offset))
+    results = {p: pooled_summaries(out, p, TABLE4_GROUPS) for p in planners}
+    reference = "ss-argnet" if "ss-argnet" in planners else planners[0]
+    reference_rounds = _group_rounds(out, reference, TABLE4_GROUPS)
+    paired = {p: paired_difference(_group_rounds(out, p, TABLE4_GROUPS), reference_rounds)
+              for p in planners if p != reference}
+    (out / "table4.md").write_text(table4_markdown(results, chosen, seed_offset, paired, reference))
     (out / "table4.csv").write_text(_csv([_csv_row(g, s, planner=p) for p, rows in results.items()
                                           for g, s in rows.items()]))
-    (out / "table4.json").write_text(json.dumps(results | {"_provenance": _provenance(chosen, seed_offset, planners)},
-                                                indent=1))
+    (out / "table4.json").write_text(json.dumps(
+        results | {"_paired": {"reference": reference, "planners": paired},
+                   "_provenance": _provenance(chosen, seed_offset, planners)}, indent=1))
     completion_bars(results, out / "table4.png", f"Table IV groups ({chosen.name} profile)")
     if {"ss-argnet", "ss-argnet-no-cf"} <= set(planners):  # the ablation's rounds are among these
         collision_ablation_report(out, chosen, seed_offset)
@@ -274,14 +306,8 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
                               planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf")) -> dict[str, Any]:
     """collision_ablation.md/.json/.png from the planners' run folders under `out/runs` (a
     collision-ablation or a Table IV bench): their stacked groups' rounds, whatever else they hold."""
-    folders = {p: RunFolder(Path(out) / "runs" / p) for p in planners}
-    rounds = {p: [r for r in f.finished_rounds() if r.scenario in STACKED_GROUPS] for p, f in folders.items()}
-    by_planner = {}
-    for p, folder in folders.items():
-        done = {r.key for r in rounds[p]}
-        attempts = [a for a in folder.attempts() if (a.scenario, a.round) in done]
-        by_scenario = metrics.summarize_by_scenario(attempts, rounds[p])
-        by_planner[p] = {g: by_scenario[g] for g in [*STACKED_GROUPS, OVERALL] if g in by_scenario}
+    rounds = {p: _group_rounds(out, p, STACKED_GROUPS) for p in planners}
+    by_planner = {p: pooled_summaries(out, p, STACKED_GROUPS) for p in planners}
     paired = paired_difference(rounds[planners[0]], rounds[planners[1]])
     lines = ["| Planner | group | C_R [95 %] | Collisions / attempt | Attempts with a collision | Disturbance (mm) |",
              "|---|---|---:|---:|---:|---:|"]
