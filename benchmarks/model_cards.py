@@ -18,7 +18,9 @@ from pathlib import Path
 from ssargsim.paths import REPO_ROOT
 from ssargsim.perception.grasping.weights import SHIPPED, load_grasp_network
 
-TITLES = {"argnet": "ARG-Net", "baseline": "Baseline (ARG-Net without CBAM)", "grconvnet": "GR-ConvNet"}
+TITLES = {"argnet": "ARG-Net", "baseline": "Baseline (ARG-Net without CBAM)", "grconvnet": "GR-ConvNet",
+          "argnet_object": "ARG-Net on the per-object view"}
+"""Each shipped file's title, by file name."""
 
 
 def _accuracy(result: dict | None) -> str:
@@ -44,6 +46,20 @@ def _test_recipe(result: dict | None) -> str:
     return f"{folder} (no data card found)"
 
 
+def _view_flag(data_card: dict) -> str:
+    """` --view object` for a data set of the per-object view, else nothing (the default view)."""
+    view = (data_card.get("config") or {}).get("view", "workspace")
+    return "" if view == "workspace" else f" --view {view}"
+
+
+def _view(network) -> str:
+    """The input view in words (`ssargsim.planning.ssargnet.view`)."""
+    if network.view == "object":
+        return (f"the per-object view (a square of {network.object_view_m:.2f} m around the target's mask, "
+                "`object_view`)")
+    return "the paper's view (the square of the frame around the workspace, `workspace_view`)"
+
+
 def card(path: Path, row: dict | None, table1: Path) -> str:
     """The Markdown card of one weights file."""
     network = load_grasp_network(path)
@@ -53,13 +69,13 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
     samples = data_card.get("samples", {})
     parts = data_card.get("parts", {})
     lines = [
-        f"# {TITLES[network.name]} — `{path.name}`", "",
+        f"# {TITLES.get(path.stem, TITLES[network.name])} — `{path.name}`", "",
         f"Written by `benchmarks/model_cards.py` from the file's metadata and {table1}.", "",
         "## Network", "",
         f"- {network.parameters:,} parameters; file {path.stat().st_size / 1e6:.2f} MB (float32 weights and "
         "batch-norm statistics, no optimiser state).",
         f"- Configuration: `{network.config}`.",
-        f"- Input: a single-target depth map (Algorithm 1), the centred square resized to {network.size} x "
+        f"- Input: a single-target depth map (Algorithm 1) in {_view(network)}, resized to {network.size} x "
         f"{network.size}, min-max normalised to [-1, 1] (`ssargsim.perception.grasping.inputs`); trained on the "
         f"`{network.depth}` depth.",
         "- Output: quality, cos 2θ, sin 2θ and width maps; decoded by `ssargsim.perception.grasping.decoding`.",
@@ -68,8 +84,8 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
         f"{data_card.get('scenes')} scenes; samples {samples}.",
         f"- Train objects ({len(parts.get('train', []))}): {', '.join(parts.get('train', []))}.",
         f"- Validation objects ({len(parts.get('val', []))}): {', '.join(parts.get('val', []))}.",
-        f"- Recipe: `ssargsim data grasps --objects {data_card.get('objects')} --n {data_card.get('n')} --seed "
-        f"{data_card.get('seed')} --out DIR` at commit {_commit(data_card.get('commit'))}; scene config "
+        f"- Recipe: `ssargsim data grasps --objects {data_card.get('objects')}{_view_flag(data_card)} --n "
+        f"{data_card.get('n')} --seed {data_card.get('seed')} --out DIR` at commit {_commit(data_card.get('commit'))}; scene config "
         f"`{json.dumps(data_card.get('config'))}`.",
         "", "## Training", "",
         f"- {network.step} steps in {meta.get('elapsed_s', float('nan')) / 60:.1f} min of wall time on this "

@@ -1,13 +1,16 @@
 """Table I of the paper from our checkpoints: parameters, CPU latency and top-1 Jacquard accuracy.
 
-Checkpoints are found in --weights-dir as `argnet.pt`, `baseline.pt`, `grconvnet.pt` or any
-`<folder>/last.pt` (`ssargsim train argnet --out <folder>`); the model is read from each one's
+Checkpoints are found in --weights-dir as the shipped names (`argnet.pt`, `baseline.pt`,
+`grconvnet.pt`, `argnet_object.pt`) or any `<folder>/last.pt` (`ssargsim train argnet --out
+<folder>`); the model is read from each one's
 network record, so every checkpoint found gives a row and a model with none is listed as
 "not trained". Latency: batch 1, 1 x 240 x 240, --threads threads, median of --runs timed
 forward passes after --warmup (`grasp_latency.latency_ms`), each model as trained and with its
 batch norms folded. Accuracy (`ssargsim.training.evaluation`) on the simulated test set
-(--sim-test), the Jacquard samples and the Cornell samples; each evaluation's metrics.json and
-per_image.jsonl are kept under --out/evals/<row>/<set>/. Writes table1.md and table1.json to --out.
+(--sim-test; --sim-test-object for a network of the per-object view, whose test set must be
+drawn in that view), the Jacquard samples and the Cornell samples; each evaluation's metrics.json
+and per_image.jsonl are kept under --out/evals/<row>/<set>/. Writes table1.md and table1.json to
+--out; `--only ROW` measures those rows again and keeps the others of an existing table1.json.
 Run it on an idle machine (the latency is wall-clock).
 
     python benchmarks/table1.py --weights-dir runs/table1 --sim-test data/sim/test [--out benchmarks/results/table1]
@@ -18,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -26,11 +30,11 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from grasp_latency import latency_ms  # noqa: E402
 
-from ssargsim.errors import SsargsimError  # noqa: E402
+from ssargsim.errors import InputError, SsargsimError  # noqa: E402
 from ssargsim.paths import SHARED_DIR  # noqa: E402
 from ssargsim.perception.grasping.inference import fold_batch_norm  # noqa: E402
 from ssargsim.training.config import MODELS  # noqa: E402
-from ssargsim.perception.grasping.weights import GraspNetwork, load_grasp_network  # noqa: E402
+from ssargsim.perception.grasping.weights import SHIPPED, GraspNetwork, load_grasp_network  # noqa: E402
 from ssargsim.training.evaluation import EvalConfig, evaluate_folder  # noqa: E402
 
 PAPER = {  # Table I: parameters (MB), speed (ms, the paper's hardware), accuracy on Jacquard (%)
@@ -45,7 +49,7 @@ first, as the cascade feeds its network (their background is not flattened other
 
 def find_checkpoints(root: Path) -> list[tuple[str, GraspNetwork]]:
     """(row label, checkpoint) for every checkpoint in root, in the order of MODELS then label."""
-    paths = {m: root / f"{m}.pt" for m in MODELS if (root / f"{m}.pt").is_file()}
+    paths = {name: root / f"{name}.pt" for name in SHIPPED if (root / f"{name}.pt").is_file()}
     paths |= {folder.name: folder / "last.pt" for folder in sorted(root.iterdir()) if (folder / "last.pt").is_file()}
     found = [(label, load_grasp_network(path)) for label, path in paths.items()]
     return sorted(found, key=lambda item: (MODELS.index(item[1].name), item[0]))
@@ -65,13 +69,14 @@ def table(rows: list[dict]) -> str:
              "sim test % | Jacquard % (paper) | Jacquard, Alg. 1 via masks % | Cornell % |", "|" + "---|" * 10]
     for row in rows:
         paper = PAPER[row["model"]]
+        name = paper["name"] + (" (per-object view)" if row.get("view") == "object" else "")
         if row["checkpoint"] is None:
             lines.append(f"| {paper['name']} | not trained | | | ({paper['mb']:.2f}) | ({paper['ms']:.1f}) | | "
                          f"({paper['accuracy']:.1f}) | | |")
             continue
         acc = {s: "n/a" if row[s] is None else f"{100 * row[s]['accuracy']:.1f} (n={row[s]['n_images']})"
                for s in SETS}
-        lines.append(f"| {paper['name']} | {row['checkpoint']} | {row['step']} | {row['parameters']:,} | "
+        lines.append(f"| {name} | {row['checkpoint']} | {row['step']} | {row['parameters']:,} | "
                      f"{4e-6 * row['parameters']:.2f} ({paper['mb']:.2f}) | {row['ms']['plain']:.1f} / "
                      f"{row['ms']['folded']:.1f} ({paper['ms']:.1f}) | {acc['sim_test']} | {acc['jacquard']} "
                      f"({paper['accuracy']:.1f}) | {acc['jacquard_separated']} | {acc['cornell']} |")
@@ -79,24 +84,40 @@ def table(rows: list[dict]) -> str:
 
 
 def table1(weights_dir: Path, sets: dict[str, Path | None], out: Path, threads: int = 2, size: int = 240,
-           runs: int = 50, warmup: int = 10, overlays: int = 0) -> list[dict]:
-    """One row per checkpoint (and per untrained model); writes table1.md, table1.json, evals/."""
+           runs: int = 50, warmup: int = 10, overlays: int = 0, only: Sequence[str] = ()) -> list[dict]:
+    """One row per checkpoint (and per untrained model); writes table1.md, table1.json, evals/.
+    `sets`: sim_test, sim_test_object (the per-object view's), jacquard, cornell folders. With
+    `only`, just those rows are measured; the other rows come from out/table1.json."""
     torch.set_num_threads(threads)
     checkpoints = find_checkpoints(weights_dir)
+    missing = sorted(set(only) - {label for label, _ in checkpoints})
+    if missing:
+        raise InputError(f"--only {missing}: no such checkpoint in {weights_dir}")
+    kept = []
+    if only:
+        if not (out / "table1.json").is_file():
+            raise InputError(f"--only needs the other rows in {out / 'table1.json'}; run without --only first")
+        kept = [r for r in json.loads((out / "table1.json").read_text())["rows"]
+                if r.get("checkpoint") and r["checkpoint"] not in only]
     rows = []
     for label, checkpoint in checkpoints:
-        row = {"model": checkpoint.name, "checkpoint": label, "weights": str(checkpoint.path),
+        if only and label not in only:
+            continue
+        row = {"model": checkpoint.name, "checkpoint": label, "weights": str(checkpoint.path), "view": checkpoint.view,
                "step": checkpoint.step, "parameters": checkpoint.parameters, "size": checkpoint.size,
                "ms": latency(checkpoint, size, runs, warmup)}
         for name in SETS:
-            folder = sets.get("jacquard" if name == "jacquard_separated" else name)
+            key = {"jacquard_separated": "jacquard", "sim_test": "sim_test_object" if checkpoint.view == "object"
+                   else "sim_test"}.get(name, name)
+            folder = sets.get(key)
             row[name] = None if folder is None else evaluate_folder(
                 checkpoint, folder, out / "evals" / label / name,
                 EvalConfig(overlays=overlays, threads=threads, separate=name == "jacquard_separated"))
         rows.append(row)
+    rows += kept
     trained = {row["model"] for row in rows}
     rows += [{"model": m, "checkpoint": None} for m in MODELS if m not in trained]
-    rows.sort(key=lambda row: MODELS.index(row["model"]))
+    rows.sort(key=lambda row: (MODELS.index(row["model"]), row.get("checkpoint") or ""))
     out.mkdir(parents=True, exist_ok=True)
     header = (f"Table I from {weights_dir}: latency batch 1, 1 x {size} x {size}, CPU, threads={threads}, median "
               f"of {runs} runs (torch {torch.__version__}); accuracy top-1, Jacquard metric (IoU > 0.25, angle < 30 "
@@ -115,6 +136,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--weights-dir", type=Path, required=True)
     parser.add_argument("--sim-test", type=Path, default=None, help="simulated test set (ssargsim data grasps)")
+    parser.add_argument("--sim-test-object", type=Path, default=None,
+                        help="simulated test set in the per-object view (ssargsim data grasps --view object)")
+    parser.add_argument("--only", action="append", default=[], metavar="ROW",
+                        help="measure only this row (repeatable); the others are kept from --out/table1.json")
     parser.add_argument("--jacquard", type=Path, default=SHARED_DIR / "jacquard_samples")
     parser.add_argument("--cornell", type=Path, default=SHARED_DIR / "cornell_samples")
     parser.add_argument("--threads", type=int, default=2)
@@ -130,8 +155,9 @@ def main() -> int:
         print("table1: error: --threads and --runs must be >= 1, --warmup and --overlays >= 0", file=sys.stderr)
         return 1
     try:
-        table1(args.weights_dir, {"sim_test": args.sim_test, "jacquard": args.jacquard, "cornell": args.cornell},
-               args.out, args.threads, 240, args.runs, args.warmup, args.overlays)
+        table1(args.weights_dir, {"sim_test": args.sim_test, "sim_test_object": args.sim_test_object,
+                                  "jacquard": args.jacquard, "cornell": args.cornell},
+               args.out, args.threads, 240, args.runs, args.warmup, args.overlays, args.only)
     except SsargsimError as error:
         print(f"table1: error: {error}", file=sys.stderr)
         return 1

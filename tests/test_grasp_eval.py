@@ -246,3 +246,25 @@ def test_table1_lists_missing_checkpoints_as_not_trained(trained, real, tmp_path
     saved = json.loads((out / "table1.json").read_text())
     assert saved["rows"][0]["jacquard"]["n_images"] == 2 and saved["rows"][0]["ms"]["folded"] > 0
     assert (out / "evals" / "tiny" / "sim_test" / "metrics.json").is_file()
+
+
+def test_table1_only_measures_the_named_rows_and_keeps_the_others(trained, real, tmp_path):
+    spec = importlib.util.spec_from_file_location("table1", REPO_ROOT / "benchmarks" / "table1.py")
+    table1 = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(table1)
+    for name in ("a", "b"):
+        (tmp_path / "weights" / name).mkdir(parents=True)
+        shutil.copy(trained[1], tmp_path / "weights" / name / "last.pt")
+    out, sets = tmp_path / "table", {"sim_test": trained[0] / "val", "jacquard": None, "cornell": None}
+    with pytest.raises(table1.InputError, match="run without --only first"):
+        table1.table1(tmp_path / "weights", sets, out, threads=1, size=96, runs=2, warmup=1, only=["b"])
+    table1.table1(tmp_path / "weights", sets, out, threads=1, size=96, runs=2, warmup=1)
+    before = {r["checkpoint"]: r for r in json.loads((out / "table1.json").read_text())["rows"]}
+    with pytest.raises(table1.InputError, match="no such checkpoint"):
+        table1.table1(tmp_path / "weights", sets, out, threads=1, size=96, runs=2, warmup=1, only=["c"])
+    rows = table1.table1(tmp_path / "weights", sets, out, threads=1, size=96, runs=2, warmup=1, only=["b"])
+    assert [r["checkpoint"] for r in rows] == ["a", "b", None, None]
+    after = {r["checkpoint"]: r for r in json.loads((out / "table1.json").read_text())["rows"]}
+    assert after["a"] == before["a"]  # kept as it was, latency and all
+    assert after["b"]["sim_test"]["n_images"] == before["b"]["sim_test"]["n_images"]
+    assert "| ARG-Net | a |" in (out / "table1.md").read_text()
