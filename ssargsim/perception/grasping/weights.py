@@ -23,12 +23,13 @@ from ssargsim.perception.grasping.networks import build_network, count_parameter
 from ssargsim.perception.weights_file import read_network_file, resolve_shipped, write_shipped
 
 _KINDS = {"argnet": ArgNetConfig, "grconvnet": GRConvNetConfig}
-SHIPPED = ("argnet", "baseline", "grconvnet")
+SHIPPED = ("argnet", "baseline", "grconvnet", "argnet_object")
 """The networks shipped in assets/weights/ (`<name>.pt`, each with a model card `<name>.md`)."""
 
 
 def resolve_weights(text: str) -> Path:
-    """The file of `--weights`: a shipped name (argnet, baseline, grconvnet; `default` is argnet)
+    """The file of `--weights`: a shipped name (argnet, baseline, grconvnet, argnet_object: ARG-Net
+    on the per-object view; `default` is argnet)
     or a path."""
     return resolve_shipped(text, SHIPPED, "argnet", "ssargsim train argnet")
 

@@ -8,6 +8,8 @@
   ss-argnet-oracle-masks   ground-truth masks instead of SS-Net (privileged: the segmentation
                            stage's ceiling)
   ss-argnet-maskrcnn       the Mask R-CNN rival's masks instead of SS-Net's (same ARG-Net and strategy)
+  ss-argnet-object-view    ARG-Net trained on, and fed, a square around each target instead of the
+                           paper's view of the whole workspace (`argnet_object` weights)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -108,15 +110,15 @@ class CascadePlanner:
                             segmentation_s, self._misses)
 
 
-def _ss_argnet(config: CascadeConfig, segmentation: str = "ssnet") -> type[CascadePlanner]:
-    """A cascade planner class on the masks of the `segmentation` weights (shipped name or file),
-    with `config` as its default configuration."""
+def _ss_argnet(config: CascadeConfig, segmentation: str = "ssnet", grasp: str = "argnet") -> type[CascadePlanner]:
+    """A cascade planner class on the masks of the `segmentation` weights and the grasps of the
+    `grasp` weights (shipped names or files), with `config` as its default configuration."""
 
     class SSARGNet(CascadePlanner):
         dof = 7 if config.pose.align_normal else 4
 
         def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
-                     grasp_weights: str | Path = "argnet", segmentation_weights: str | Path = segmentation,
+                     grasp_weights: str | Path = grasp, segmentation_weights: str | Path = segmentation,
                      network: "GraspNetwork | None" = None) -> None:
             super().__init__(SSNetSegmenter(segmentation_weights, config.score_threshold), context, config,
                              grasp_weights, network)
@@ -129,6 +131,7 @@ NoCollisionFreePlanner = register_planner("ss-argnet-no-cf")(_ss_argnet(CascadeC
 TopDownPlanner = register_planner("ss-argnet-4dof")(_ss_argnet(CascadeConfig(pose=PoseConfig(align_normal=False))))
 FixedWidthPlanner = register_planner("ss-argnet-fixed-width")(_ss_argnet(CascadeConfig(fixed_width=True)))
 MaskRCNNMasksPlanner = register_planner("ss-argnet-maskrcnn")(_ss_argnet(CascadeConfig(), segmentation="maskrcnn"))
+ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(CascadeConfig(), grasp="argnet_object"))
 
 
 @register_planner("ss-argnet-oracle-masks")
