@@ -13,6 +13,8 @@ from ssargsim.perception.weights_file import weights_dir
 REFERENCE = REPO_ROOT / "tests" / "data" / "grasp_reference"
 PRESENT = [name for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()]
 """The grasp networks shipped so far (benchmarks/table1.py lists the others as not trained)."""
+MODEL_AND_VIEW = {"argnet_object": ("argnet", "object")}
+"""A shipped file's model and input view where its name is not its model's (default: (name, workspace))."""
 
 
 def _stored() -> dict:
@@ -35,7 +37,8 @@ def test_shipped_weights_reproduce_the_stored_prediction(name):
     stored = _stored()
     assert name in stored, f"no stored prediction for {name}; run benchmarks/grasp_reference.py"
     network = load_grasp_network(weights_dir() / f"{name}.pt")
-    assert network.name == name and network.size == 240
+    model, view = MODEL_AND_VIEW.get(name, (name, "workspace"))
+    assert network.name == model and network.view == view and network.size == 240
     now = _reference_module().reference(np.load(REFERENCE / "input_depth.npy"), name)
     np.testing.assert_allclose(now["sums"], stored[name]["sums"], rtol=1e-4, atol=1e-2)
     np.testing.assert_allclose(now["maxima"], stored[name]["maxima"], rtol=1e-4, atol=1e-4)
@@ -48,3 +51,12 @@ def test_every_shipped_network_has_a_model_card(name):
     card = (weights_dir() / f"{name}.md").read_text()
     assert "## Data" in card and "## Training" in card and "## Measured (Table I)" in card
     assert "ssargsim train argnet" in card
+
+
+@pytest.mark.skipif("argnet_object" not in PRESENT, reason="assets/weights/argnet_object.pt is not shipped")
+def test_the_object_view_planner_is_built_on_the_object_view_network():
+    from ssargsim.planning.registry import make_planner
+
+    planner = make_planner("ss-argnet-object-view")
+    assert planner.network.view == "object" and planner.network.object_view_m == pytest.approx(0.25)
+    assert make_planner("ss-argnet").network.view == "workspace"
