@@ -163,7 +163,8 @@ def test_a_bench_folder_shows_its_provenance_table4_charts_and_panels(tmp_path):
     summary = _run_folder(bench / "runs" / PLANNER)
     groups = {g: s for g, s in summary["by_scenario"].items() if g != "overall"}
     provenance = {"profile": "quick", "seed_offset": 3, "planners": [PLANNER], "commit": {"commit": "feedbeef", "dirty": False}}
-    (bench / "table4.json").write_text(json.dumps({PLANNER: groups, "_provenance": provenance}))
+    paired = {"reference": PLANNER, "planners": {}}  # metadata beside the planners: not a row
+    (bench / "table4.json").write_text(json.dumps({PLANNER: groups, "_paired": paired, "_provenance": provenance}))
     _png(bench / "table4.png", 1)
     _png(bench / "panels" / "similar-stacked.png", 2)
     index = write_report([bench], tmp_path / "report")
