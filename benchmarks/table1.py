@@ -107,9 +107,8 @@ def table1(weights_dir: Path, sets: dict[str, Path | None], out: Path, threads: 
                "step": checkpoint.step, "parameters": checkpoint.parameters, "size": checkpoint.size,
                "ms": latency(checkpoint, size, runs, warmup)}
         for name in SETS:
-            key = {"jacquard_separated": "jacquard", "sim_test": "sim_test_object" if checkpoint.view == "object"
-                   else "sim_test"}.get(name, name)
-            folder = sets.get(key)
+            folder = sets.get("jacquard" if name == "jacquard_separated" else
+                              "sim_test_object" if name == "sim_test" and checkpoint.view == "object" else name)
             row[name] = None if folder is None else evaluate_folder(
                 checkpoint, folder, out / "evals" / label / name,
                 EvalConfig(overlays=overlays, threads=threads, separate=name == "jacquard_separated"))

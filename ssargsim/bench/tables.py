@@ -228,17 +228,16 @@ def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_o
     return (f"# Table IV — profile `{chosen.name}`, seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n")
 
 
-def _group_rounds(out: Path, planner: str, names: Sequence[str]) -> list[RoundRecord]:
-    """The finished rounds of `planner`'s run folder under `out/runs` in the groups `names`."""
-    return [r for r in RunFolder(Path(out) / "runs" / planner).finished_rounds() if r.scenario in names]
+def _group_rounds(folder: RunFolder, names: Sequence[str]) -> list[RoundRecord]:
+    """The finished rounds of a run folder in the groups `names`."""
+    return [r for r in folder.finished_rounds() if r.scenario in names]
 
 
-def pooled_summaries(out: Path, planner: str, names: Sequence[str]) -> dict[str, dict]:
-    """`planner`'s metrics per group of `names` and over them all (OVERALL), from its run folder
-    under `out/runs`, whatever other groups it holds."""
-    rounds = _group_rounds(out, planner, names)
+def pooled_summaries(folder: RunFolder, rounds: Sequence[RoundRecord], names: Sequence[str]) -> dict[str, dict]:
+    """A run folder's metrics over `rounds` (its rounds in the groups `names`) per group, in the
+    order of `names`, and over them all (OVERALL)."""
     done = {r.key for r in rounds}
-    attempts = [a for a in RunFolder(Path(out) / "runs" / planner).attempts() if (a.scenario, a.round) in done]
+    attempts = [a for a in folder.attempts() if (a.scenario, a.round) in done]
     by_scenario = metrics.summarize_by_scenario(attempts, rounds)
     return {g: by_scenario[g] for g in [*names, OVERALL] if g in by_scenario}
 
@@ -254,11 +253,11 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
     scenarios = groups(TABLE4_GROUPS, chosen, seed_offset, scenario_file)
     run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
     out = Path(out)
-    results = {p: pooled_summaries(out, p, TABLE4_GROUPS) for p in planners}
+    folders = {p: RunFolder(out / "runs" / p) for p in planners}
+    rounds = {p: _group_rounds(f, TABLE4_GROUPS) for p, f in folders.items()}
+    results = {p: pooled_summaries(f, rounds[p], TABLE4_GROUPS) for p, f in folders.items()}
     reference = "ss-argnet" if "ss-argnet" in planners else planners[0]
-    reference_rounds = _group_rounds(out, reference, TABLE4_GROUPS)
-    paired = {p: paired_difference(_group_rounds(out, p, TABLE4_GROUPS), reference_rounds)
-              for p in planners if p != reference}
+    paired = {p: paired_difference(rounds[p], rounds[reference]) for p in planners if p != reference}
     (out / "table4.md").write_text(table4_markdown(results, chosen, seed_offset, paired, reference))
     (out / "table4.csv").write_text(_csv([_csv_row(g, s, planner=p) for p, rows in results.items()
                                           for g, s in rows.items()]))
@@ -306,8 +305,9 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
                               planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf")) -> dict[str, Any]:
     """collision_ablation.md/.json/.png from the planners' run folders under `out/runs` (a
     collision-ablation or a Table IV bench): their stacked groups' rounds, whatever else they hold."""
-    rounds = {p: _group_rounds(out, p, STACKED_GROUPS) for p in planners}
-    by_planner = {p: pooled_summaries(out, p, STACKED_GROUPS) for p in planners}
+    folders = {p: RunFolder(Path(out) / "runs" / p) for p in planners}
+    rounds = {p: _group_rounds(f, STACKED_GROUPS) for p, f in folders.items()}
+    by_planner = {p: pooled_summaries(f, rounds[p], STACKED_GROUPS) for p, f in folders.items()}
     paired = paired_difference(rounds[planners[0]], rounds[planners[1]])
     lines = ["| Planner | group | C_R [95 %] | Collisions / attempt | Attempts with a collision | Disturbance (mm) |",
              "|---|---|---:|---:|---:|---:|"]
