@@ -12,6 +12,7 @@ network), the best peak inside the mask (`CascadeConfig().decode`), and the pose
 and is held to the target's mask here. A random labelled rectangle (`labels`, top-down, the
 label recipe) is the reference. Each grasp runs on a copy of the settled scene, restored after
 each trial; the object a grasp is aimed at is resolved as the harness does (`resolve_target`).
+With `--verify`, also each network's grasp checked as the `ss-argnet-verified` variant checks it.
 Reported: success among executed trials (unreachable ones aside) with Wilson 95 % intervals,
 by network, pose and arrangement, and the outcomes.
 
@@ -28,6 +29,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import cv2
 import mujoco
 import numpy as np
 import torch
@@ -44,9 +46,10 @@ from ssargsim.outcomes import Outcome
 from ssargsim.paths import cache_dir
 from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.weights import GraspNetwork, load_grasp_network, resolve_weights
-from ssargsim.planning.config import CascadeConfig, PoseConfig
+from ssargsim.planning.config import CascadeConfig, PoseConfig, VerifyConfig
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
+from ssargsim.planning.ssargnet.verification import verify_peaks
 from ssargsim.planning.ssargnet.view import SquareView, object_view
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
@@ -59,9 +62,11 @@ POSES = {"top-down": PoseConfig(align_normal=False), "7-dof": PoseConfig()}
 
 
 def network_peak(network: GraspNetwork, capture: Capture, view: SquareView, mask: np.ndarray,
-                 decode=CascadeConfig().decode) -> tuple[np.ndarray, float, float] | None:
+                 verify: VerifyConfig | None = None) -> tuple[np.ndarray, float, float] | None:
     """The network's best grasp inside `mask` (frame bool): centre (frame px), angle (rad),
-    opening (frame px); None when no peak qualifies. Fed as the cascade feeds it."""
+    opening (frame px); None when no peak qualifies. Fed as the cascade feeds it; `verify`:
+    checked as the verified variant checks it (`ssargsim.planning.ssargnet.verification`)."""
+    decode = CascadeConfig().decode
     depth = capture.depth
     if network.name == "grconvnet":  # the whole scene, as GR-ConvNet is used
         single = view.crop(depth)
@@ -69,7 +74,12 @@ def network_peak(network: GraspNetwork, capture: Capture, view: SquareView, mask
         if network.view == "object":
             view = object_view(mask, depth, capture.K, network.object_view_m, network.size)
         single = view.crop(separate_target(mask & (depth > 0), depth))  # Algorithm 1
-    peaks = decode_grasps(network.maps(single), decode, mask=view.crop(mask))
+    maps = network.maps(single)
+    peaks = decode_grasps(maps, decode, mask=view.crop(mask))
+    if verify is not None:
+        px_per_m = float(capture.K[0, 0] / np.median(depth[mask & (depth > 0)]) / view.scale)
+        peaks = verify_peaks(peaks, maps.quality[0, 0].numpy(), view.crop(mask), view.crop(depth, cv2.INTER_NEAREST_EXACT),
+                             px_per_m, decode.max_grasps, verify).peaks
     if not len(peaks.rows):
         return None
     centre = view.to_frame(np.array([[peaks.cols[0], peaks.rows[0]]], dtype=float))[0]
@@ -83,6 +93,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--network", action="append", default=None,
                         help="a shipped name or a weights path (repeatable; default: every shipped grasp network)")
+    parser.add_argument("--verify", action="store_true",
+                        help="also each network's grasp checked against the target's feasible antipodal grasps")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -126,6 +138,9 @@ def main() -> None:
                 for name, network in networks.items():
                     peak = network_peak(network, capture, view, mask)
                     candidates += [(name, pose, peak) for pose in POSES]
+                    if args.verify:
+                        peak = network_peak(network, capture, view, mask, VerifyConfig())
+                        candidates += [(f"{name}+verified", pose, peak) for pose in POSES]
                 for name, pose, peak in candidates:
                     trial = {"scene": scene, "object": sample.name, "arrangement": sample.arrangement,
                              "network": name, "pose": pose}
@@ -177,7 +192,7 @@ def write_summary(args: argparse.Namespace, trials: list[dict], wall_s: float) -
                        "|---|---|---|---:|---:|---|---|", *rows])
     command = (f"MUJOCO_GL=egl OMP_NUM_THREADS=1 python benchmarks/grasp_trials.py --objects {args.objects} "
                f"--scenes {args.scenes} --seed {args.seed}"
-               + "".join(f" --network {n}" for n in args.network or []) + f" --out {args.out}")
+               + "".join(f" --network {n}" for n in args.network or []) + " --verify" * args.verify + f" --out {args.out}")
     (args.out / "summary.md").write_text(
         f"# Each network's best grasp per target, executed ({args.objects} objects, {args.scenes} scenes, seed "
         f"{args.seed})\n\nCommand: `{command}`; commit {record['commit']['commit'][:12]}"

@@ -1,6 +1,6 @@
 """Validation of the antipodal grasp labels by simulated grasp trials with the cell's own robot.
 
-The grasp data (`ssargsim data grasps`) is labelled by geometry (`ssargsim.datasets.antipodal`).
+The grasp data (`ssargsim data grasps`) is labelled by geometry (`ssargsim.perception.grasping.antipodal`).
 This script checks those labels the way Jacquard's were made: by trying them. For scenes drawn
 exactly as the data set draws them (same recipe, scene indices the data set never used), it
 takes up to `--per-sample` labelled rectangles per target and as many random unlabelled ones

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ssargsim.datasets.antipodal import AntipodalConfig, label_grasps
+from ssargsim.perception.grasping.antipodal import AntipodalConfig, label_grasps
 from ssargsim.errors import ConfigError, InputError
 
 PX_PER_M = 400.0

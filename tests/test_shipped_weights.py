@@ -60,3 +60,13 @@ def test_the_object_view_planner_is_built_on_the_object_view_network():
     planner = make_planner("ss-argnet-object-view")
     assert planner.network.view == "object" and planner.network.object_view_m == pytest.approx(0.25)
     assert make_planner("ss-argnet").network.view == "workspace"
+
+
+@pytest.mark.skipif("argnet" not in PRESENT, reason="assets/weights/argnet.pt is not shipped")
+def test_the_verified_planner_is_the_cascade_with_the_check():
+    from ssargsim.planning.registry import make_planner
+
+    planner = make_planner("ss-argnet-verified")
+    assert planner.config.verify is not None and planner.dof == 7 and not planner.privileges
+    assert make_planner("ss-argnet").config.verify is None
+    assert make_planner("ss-argnet-verified-4dof").dof == 4

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from ssargsim import seeding
-from ssargsim.datasets.antipodal import AntipodalConfig, label_grasps
+from ssargsim.perception.grasping.antipodal import AntipodalConfig, label_grasps
 from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, InputError, SceneGenerationError
 from ssargsim.planning.ssargnet.separation import separate_target

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ssargsim.errors import ConfigError
+from ssargsim.perception.grasping.antipodal import AntipodalConfig
 from ssargsim.perception.grasping.config import DecodeConfig
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
@@ -113,6 +114,24 @@ class PoseConfig:
 
 
 @dataclass(frozen=True)
+class VerifyConfig:
+    """How the verified variant (`ssargsim.planning.ssargnet.verification`) checks the network's
+    peaks against the target's feasible antipodal grasps (view pixels, radians)."""
+
+    antipodal: AntipodalConfig = field(default_factory=AntipodalConfig)
+    match_px: float = 6.0
+    """A peak matches a feasible grasp whose centre lies within this many view pixels."""
+    match_angle: float = np.deg2rad(20.0)
+    """...and whose closing direction differs by less than this (rad)."""
+    min_distance: int = 10
+    """Feasible grasps ranked by quality are kept at least this far apart (view px)."""
+
+    def __post_init__(self) -> None:
+        if not (self.match_px > 0 and 0 < self.match_angle <= np.pi / 2 and self.min_distance >= 1):
+            raise ConfigError(f"VerifyConfig: match_px > 0, match_angle in (0, pi/2], min_distance >= 1; got {self}")
+
+
+@dataclass(frozen=True)
 class CascadeConfig:
     """The SS-ARGNet cascade (`ssargsim.planning.ssargnet.cascade`) and its ablations."""
 
@@ -128,6 +147,9 @@ class CascadeConfig:
     point near the grasp centre, neighbours and table included."""
     decode: DecodeConfig = field(default_factory=lambda: DecodeConfig(max_grasps=3, threshold=0.05))
     """Peaks per target and the lowest quality kept."""
+    verify: VerifyConfig | None = None
+    """Check the peaks against the target's feasible antipodal grasps in the observed depth
+    (`ssargsim.planning.ssargnet.verification`; a variant, not the paper's); None: as the paper."""
     max_targets: int = 6
     """Targets given to the grasp network per cycle, at most (in strategy order)."""
     max_grasps: int = 3

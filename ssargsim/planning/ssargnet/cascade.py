@@ -6,7 +6,8 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
      by height, the highest first (or, without it, every object at once);
   3. separation: Algorithm 1 on each target's mask, in the 240 x 240 workspace view (or the view
      around the target, for a network trained on the per-object view: its weights file says);
-  4. grasp prediction: the network's four maps, the best peaks inside the target's mask;
+  4. grasp prediction: the network's four maps, the best peaks inside the target's mask (with
+     `verify`, checked against the target's feasible antipodal grasps, the verified ones first);
   5. pose: each peak to a 7-DoF grasp in the base frame (Eq. 9–16, `ssargsim.planning.pose`),
      closing to the predicted width (or the full stroke with `fixed_width`).
 With the strategy the grasps come target by target in height order; without it, all targets'
@@ -21,6 +22,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ssargsim.errors import GeometryError, InputError
@@ -31,6 +33,7 @@ from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pointcloud import depth_to_points
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
+from ssargsim.planning.ssargnet.verification import verify_peaks
 from ssargsim.planning.ssargnet.view import SquareView, object_view, workspace_view
 from ssargsim.planning.strategy import highest_first, misses_near, object_heights
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
@@ -104,11 +107,20 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
         mask_view = view.crop(mask)
         timing["separation"] += time.perf_counter() - clock
         clock = time.perf_counter()
-        peaks = decode_grasps(network.maps(single), config.decode, mask=mask_view)
+        maps = network.maps(single)
+        peaks = decode_grasps(maps, config.decode, mask=mask_view)
+        verified = np.zeros(len(peaks), dtype=bool)
+        if config.verify is not None:
+            on_target = mask & (frame.depth > 0)
+            px_per_m = float(frame.K[0, 0] / np.median(frame.depth[on_target]) / view.scale)
+            checked = verify_peaks(peaks, maps.quality[0, 0].numpy(), mask_view, view.crop(frame.depth, cv2.INTER_NEAREST_EXACT),
+                                   px_per_m, config.decode.max_grasps, config.verify)
+            peaks, verified = checked.peaks, checked.verified
         timing["grasp"] += time.perf_counter() - clock
         clock = time.perf_counter()
         found = []
-        for row, col, angle, width, quality in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths, peaks.qualities):
+        for row, col, angle, width, quality, ok in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths,
+                                                       peaks.qualities, verified):
             centre = view.to_frame(np.array([[col, row]], dtype=float))[0]
             opening = GRIPPER_MAX_WIDTH if config.fixed_width else None
             try:
@@ -121,16 +133,19 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
                 grasp = Grasp(grasp.position, grasp.rotvec, opening, grasp.quality, None, grasp.info)
             grasp.info.update({"mask_index": int(target - 1), "height_m": heights[target],
                                "failures_near": failures.get(target, 0),
-                               "opening_px": float(width) * view.scale})
+                               "opening_px": float(width) * view.scale, "verified": bool(ok)})
             found.append(grasp)
         timing["pose"] += time.perf_counter() - clock
         if found:
             per_target.append(found)
-        if config.collision_free and sum(map(len, per_target)) >= config.max_grasps:
+        counted = [g for found in per_target for g in found if config.verify is None or g.info["verified"]]
+        if config.collision_free and len(counted) >= config.max_grasps:
             break
     grasps = [g for found in per_target for g in found]
     if not config.collision_free:  # the global maximum of quality over all targets (given-up ones last)
         grasps.sort(key=lambda g: (g.info["mask_index"] + 1 in given_up, -g.quality))
+    if config.verify is not None:  # a verified grasp on a lower target before an unverified one (stable)
+        grasps.sort(key=lambda g: not g.info["verified"])
     timing["response"] = sum(timing.values())
     for grasp in grasps:
         grasp.info["timing"] = dict(timing)

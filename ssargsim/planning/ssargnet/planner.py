@@ -10,6 +10,10 @@
   ss-argnet-maskrcnn       the Mask R-CNN rival's masks instead of SS-Net's (same ARG-Net and strategy)
   ss-argnet-object-view    ARG-Net trained on, and fed, a square around each target instead of the
                            paper's view of the whole workspace (`argnet_object` weights)
+  ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
+                           in the observed depth, the verified ones first (a variant, not the
+                           paper's: `ssargsim.planning.ssargnet.verification`)
+  ss-argnet-verified-4dof  the same, top-down (the feasible grasps are top-down grasps)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -23,7 +27,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from ssargsim.grasp import Grasp
-from ssargsim.planning.config import CascadeConfig, PoseConfig
+from ssargsim.planning.config import CascadeConfig, PoseConfig, VerifyConfig
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pose import Fingers
@@ -132,6 +136,9 @@ TopDownPlanner = register_planner("ss-argnet-4dof")(_ss_argnet(CascadeConfig(pos
 FixedWidthPlanner = register_planner("ss-argnet-fixed-width")(_ss_argnet(CascadeConfig(fixed_width=True)))
 MaskRCNNMasksPlanner = register_planner("ss-argnet-maskrcnn")(_ss_argnet(CascadeConfig(), segmentation="maskrcnn"))
 ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(CascadeConfig(), grasp="argnet_object"))
+VerifiedPlanner = register_planner("ss-argnet-verified")(_ss_argnet(CascadeConfig(verify=VerifyConfig())))
+VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(
+    _ss_argnet(CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_normal=False))))
 
 
 @register_planner("ss-argnet-oracle-masks")

@@ -1,0 +1,78 @@
+"""Geometric verification of the grasp network's peaks (a variant of the cascade, not the paper's).
+
+The network proposes; the target's top view checks. The antipodal analysis that labels the
+grasp data (`ssargsim.perception.grasping.antipodal`) runs on the predicted mask and the
+measured depth in the network's view and gives the target's feasible top-down grasps: both
+fingers land beside the target, nothing stands in the finger volumes, the opening fits the
+stroke. Then, in this order:
+  1. each network peak within `match_px` of a feasible grasp whose angle differs by less than
+     `match_angle`, snapped to the nearest such grasp (its centre, angle and opening);
+  2. the feasible grasps the peaks did not find, ranked by the network's quality map at their
+     centres, no two closer than `min_distance` px;
+  3. the network's own peaks, unverified (nothing feasible was found near them).
+Only observed data is used (predicted mask, robust depth): the variant is not privileged.
+Pixels are view pixels, angles radians from +col towards +row.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ssargsim.perception.grasping.antipodal import label_grasps
+from ssargsim.perception.grasping.decoding import GraspPeaks
+from ssargsim.perception.structures import GraspRectangles, angle_difference
+from ssargsim.planning.config import VerifyConfig
+
+
+@dataclass(frozen=True)
+class VerifiedPeaks:
+    """Peaks as in `GraspPeaks`, best first, and whether each passed the check."""
+
+    peaks: GraspPeaks
+    verified: np.ndarray
+    """(k,) bool."""
+
+
+def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth: np.ndarray, px_per_m: float,
+                 max_grasps: int, config: VerifyConfig = VerifyConfig()) -> VerifiedPeaks:
+    """Up to `max_grasps` grasps of one target, verified ones first (see the module docstring).
+
+    quality: (H, W) the network's quality map; mask: (H, W) bool, the target's predicted mask;
+    depth: (H, W) the scene's depth in the same view (m, 0 = invalid); px_per_m: view pixels per
+    metre at the target's depth.
+    """
+    feasible = label_grasps(mask, depth, px_per_m, config.antipodal) if (mask & (depth > 0)).any() else None
+    chosen: list[tuple[float, float, float, float, float, bool]] = []  # row, col, angle, width, quality, verified
+    if feasible is not None and len(feasible):
+        cols, rows = feasible.centers[:, 0], feasible.centers[:, 1]
+        for row, col, angle in zip(peaks.rows, peaks.cols, peaks.angles):
+            near = (np.hypot(cols - col, rows - row) <= config.match_px) \
+                & (angle_difference(feasible.angles, angle) < config.match_angle)
+            if near.any():
+                k = np.flatnonzero(near)[np.argmin(np.hypot(cols[near] - col, rows[near] - row))]
+                chosen.append(_grasp(feasible, k, quality, True))
+        h, w = quality.shape
+        at = quality[np.clip(np.round(rows).astype(int), 0, h - 1), np.clip(np.round(cols).astype(int), 0, w - 1)]
+        for k in np.argsort(-at, kind="stable"):
+            if len(chosen) >= max_grasps:
+                break
+            if all(max(abs(cols[k] - c), abs(rows[k] - r)) >= config.min_distance for r, c, *_ in chosen):
+                chosen.append(_grasp(feasible, k, quality, True))
+    for row, col, angle, width, q in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths, peaks.qualities):
+        if len(chosen) >= max_grasps:
+            break
+        if not any(v for *_, v in chosen):
+            chosen.append((float(row), float(col), float(angle), float(width), float(q), False))
+    chosen = chosen[:max_grasps]
+    columns = list(zip(*chosen)) if chosen else [()] * 6
+    arrays = [np.asarray(c, dtype=np.float64) for c in columns[:5]]
+    return VerifiedPeaks(GraspPeaks(*arrays), np.asarray(columns[5], dtype=bool))
+
+
+def _grasp(feasible: GraspRectangles, k: int, quality: np.ndarray, verified: bool) -> tuple[float, float, float, float, float, bool]:
+    col, row = feasible.centers[k]
+    h, w = quality.shape
+    q = float(quality[int(np.clip(round(row), 0, h - 1)), int(np.clip(round(col), 0, w - 1))])
+    return float(row), float(col), float(feasible.angles[k]), float(feasible.openings[k]), q, verified

@@ -1,0 +1,78 @@
+"""The verified variant: network peaks checked against the target's feasible antipodal grasps."""
+
+import numpy as np
+import pytest
+
+from ssargsim.errors import ConfigError
+from ssargsim.perception.grasping.decoding import GraspPeaks
+from ssargsim.perception.structures import angle_difference
+from ssargsim.planning.config import CascadeConfig, VerifyConfig
+from ssargsim.planning.pose import Fingers
+from ssargsim.planning.ssargnet.cascade import plan_cascade
+from ssargsim.planning.ssargnet.verification import verify_peaks
+
+PX_PER_M = 500.0  # 1 px = 2 mm: the 85 mm stroke is 42.5 px
+
+
+def _box(rows: slice, cols: slice) -> tuple[np.ndarray, np.ndarray]:
+    """A 100 x 100 view: the table 0.70 m away, a 50 mm tall box on it."""
+    depth = np.full((100, 100), 0.70, np.float32)
+    mask = np.zeros((100, 100), bool)
+    mask[rows, cols] = True
+    depth[mask] = 0.65
+    return mask, depth
+
+
+def _peaks(angle: float) -> GraspPeaks:
+    return GraspPeaks(np.array([50.0]), np.array([50.0]), np.array([angle]), np.array([20.0]), np.array([0.9]))
+
+
+def _bump(row: int, col: int) -> np.ndarray:
+    r, c = np.mgrid[:100, :100]
+    return np.exp(-((r - row) ** 2 + (c - col) ** 2) / 50.0).astype(np.float32)
+
+
+def test_a_peak_near_a_feasible_grasp_is_snapped_to_it():
+    mask, depth = _box(slice(20, 80), slice(35, 65))  # 60 mm across the columns, 120 mm along the rows
+    checked = verify_peaks(_peaks(0.0), _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1)
+    assert checked.verified.tolist() == [True]
+    assert abs(checked.peaks.rows[0] - 50) <= 6 and abs(checked.peaks.cols[0] - 50) <= 6
+    assert angle_difference(checked.peaks.angles[0], 0.0) < np.deg2rad(20)
+    assert 30.0 <= checked.peaks.widths[0] <= 42.5  # the box (30 px) and the margins, within the stroke
+
+
+def test_a_peak_closing_along_the_long_side_gives_way_to_the_best_feasible_grasp():
+    mask, depth = _box(slice(20, 80), slice(35, 65))  # 120 mm along the rows: no grasp closes along them
+    checked = verify_peaks(_peaks(np.pi / 2), _bump(40, 50), mask, depth, PX_PER_M, max_grasps=3)
+    assert checked.verified.all() and len(checked.peaks) == 3
+    assert (checked.peaks.rows[0], checked.peaks.cols[0]) == (40.0, 50.0)  # the quality maximum among them
+    assert all(angle_difference(a, 0.0) < np.deg2rad(20) for a in checked.peaks.angles)
+    centres = np.stack([checked.peaks.rows, checked.peaks.cols], axis=1)
+    gaps = [np.abs(a - b).max() for i, a in enumerate(centres) for b in centres[i + 1:]]
+    assert min(gaps) >= VerifyConfig().min_distance
+
+
+def test_with_nothing_feasible_the_network_peaks_stay_unverified():
+    mask, depth = _box(slice(20, 80), slice(20, 80))  # 120 mm both ways: wider than the stroke
+    peaks = _peaks(0.3)
+    checked = verify_peaks(peaks, _bump(50, 50), mask, depth, PX_PER_M, max_grasps=3)
+    assert checked.verified.tolist() == [False]
+    assert checked.peaks.angles.tolist() == [0.3] and checked.peaks.widths.tolist() == [20.0]
+
+
+def test_the_verified_cascade_marks_its_grasps_and_closes_to_the_feasible_opening():
+    from test_cascade import _frame, _network
+
+    frame, masks = _frame()
+    fingers = Fingers(lambda gap: 0.02)
+    plain = plan_cascade(frame, masks, _network(), CascadeConfig(), fingers)
+    checked = plan_cascade(frame, masks, _network(), CascadeConfig(verify=VerifyConfig()), fingers)
+    assert checked[0].info["verified"] and checked[0].info["mask_index"] == 1
+    assert not plain[0].info["verified"]
+    # the high box is 30 frame px (12 view px) across u: the feasible opening, not the network's 30 view px
+    assert checked[0].width < plain[0].width
+
+
+def test_verify_config_is_checked():
+    with pytest.raises(ConfigError, match="match_px"):
+        VerifyConfig(match_px=0.0)
