@@ -2,9 +2,10 @@
 CPU latency at the deployed resolution, and mean IoU, recall@0.5, AP and AP50 on each test set.
 
     python benchmarks/segmentation.py --data DIR [--data DIR ...] [--ssnet ssnet] [--maskrcnn maskrcnn]
-        [--threads 2] [--runs 20] [--warmup 3] [--max-images N] [--overlays 4] --out DIR
+        [--also ssnet_rgbd ...] [--threads 2] [--runs 20] [--warmup 3] [--max-images N] [--overlays 4] --out DIR
 
-Weights: shipped names (ssnet, maskrcnn) or files of `ssargsim train ssnet` / `ssargsim train export`.
+Weights: shipped names (ssnet, maskrcnn, ssnet_rgbd) or files of `ssargsim train ssnet` / `ssargsim
+train export`; `--also` adds further networks to the same run (keyed by the file's stem).
 Latency: the first frame of the first data set, "frame" = the deployed path (the weights' window
 of the 1280x720 frame -> network input -> instances pasted back in frame px at the weights' score
 threshold, `SegmentationNetwork.segment`), "network" = the model alone on its input; median, 10th
@@ -49,26 +50,31 @@ def _percent(value: float | None) -> str:
     return "n/a" if value is None else f"{100 * value:.1f} %"
 
 
+def _display(model: dict) -> str:
+    """The table's name of a measured network: its kind, and its input when it takes depth."""
+    return DISPLAY_NAMES[model["kind"]] + (" (RGB-D)" if model["input"] == "rgbd" else "")
+
+
 def markdown(results: dict, threads: int) -> str:
     """The two tables: the models (parameters, latency, paper) and the metrics per test set and arrangement."""
     lines = [f"# SS-Net vs Mask R-CNN ({threads} CPU threads)", "",
              "| model | weights | step | input | parameters | frame ms, median (p10-p90) | network ms | "
              "paper mean IoU |", "|---|---|---|---|---|---|---|---|"]
-    for kind, model in results.items():
+    for model in results.values():
         frame, network = model["latency_ms"]["frame"], model["latency_ms"]["network"]
-        lines.append(f"| {DISPLAY_NAMES[kind]} | {Path(model['weights']).name} | {model['step']} | {model['input']} | "
+        lines.append(f"| {_display(model)} | {Path(model['weights']).name} | {model['step']} | {model['input']} | "
                      f"{model['parameters']:,} | {frame['median']:.0f} ({frame['p10']:.0f}-{frame['p90']:.0f}) | "
-                     f"{network['median']:.0f} | {PAPER_MEAN_IOU[kind]} |")
+                     f"{network['median']:.0f} | {PAPER_MEAN_IOU[model['kind']]} |")
     lines += ["", "| test set | arrangement | model | mean IoU | recall@0.5 | AP | AP50 | images | objects |",
               "|---|---|---|---|---|---|---|---|---|"]
     sets = next(iter(results.values()))["sets"]
     for name in sets:
         groups = ["all", *sets[name]["arrangement"]]
         for group in groups:
-            for kind, model in results.items():
+            for model in results.values():
                 found = model["sets"][name]
                 row = found if group == "all" else found["arrangement"].get(group, {})
-                lines.append(f"| {name} | {group} | {DISPLAY_NAMES[kind]} | {_number(row.get('mean_iou'))} | "
+                lines.append(f"| {name} | {group} | {_display(model)} | {_number(row.get('mean_iou'))} | "
                              f"{_percent(row.get('recall_50'))} | "
                              f"{_number(row.get('ap'))} | {_number(row.get('ap50'))} | {row.get('n_images')} | "
                              f"{row.get('n_instances')} |")
@@ -80,6 +86,7 @@ def main() -> None:
     parser.add_argument("--data", action="append", required=True, help="a test set (COCO folder); repeatable")
     parser.add_argument("--ssnet", default="ssnet", help="SS-Net weights (default: shipped)")
     parser.add_argument("--maskrcnn", default="maskrcnn", help="Mask R-CNN weights (default: shipped)")
+    parser.add_argument("--also", action="append", default=[], help="a further network to measure (repeatable)")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=3)
@@ -96,27 +103,32 @@ def main() -> None:
     for kind, network in networks.items():
         if network.kind != kind:
             parser.error(f"--{kind} holds a {network.kind} network")
+    for weights in args.also:
+        path = resolve_segmentation_weights(weights)
+        if path.stem in networks:
+            parser.error(f"--also {weights}: {path.stem} is measured already")
+        networks[path.stem] = load_segmentation_network(path)
     sample = CocoSegmentation(data[0], evaluation_parts(data[0])[0])[0]
     runs = {}
-    for kind, network in networks.items():
+    for key, network in networks.items():
         height, width = sample.depth.shape
         image = network_image(sample.rgb, sample.depth if network.input == "rgbd" else None,
                               network.window(width, height), network.config.detector)
-        runs[kind, "frame"] = lambda network=network: len(network.segment(sample.rgb, sample.depth))
-        runs[kind, "network"] = lambda network=network, image=image: len(network.detect(image)["scores"])
+        runs[key, "frame"] = lambda network=network: len(network.segment(sample.rgb, sample.depth))
+        runs[key, "network"] = lambda network=network, image=image: len(network.detect(image)["scores"])
     times = turns_ms(runs, args.runs, args.warmup)
     names = [folder.name if [d.name for d in data].count(folder.name) == 1 else str(folder) for folder in data]
     results = {}
-    for kind, network in networks.items():
-        latency = {stage: dict(zip(("p10", "median", "p90"), map(float, np.percentile(times[kind, stage], (10, 50, 90)))))
+    for key, network in networks.items():
+        latency = {stage: dict(zip(("p10", "median", "p90"), map(float, np.percentile(times[key, stage], (10, 50, 90)))))
                    for stage in ("frame", "network")}
-        results[kind] = {"weights": str(network.path), "step": network.step, "input": network.input,
+        results[key] = {"weights": str(network.path), "kind": network.kind, "step": network.step, "input": network.input,
                          "parameters": network.parameters, "window_fraction": network.window_fraction,
                          "latency_ms": latency, "sets": {}}
         for name, folder in zip(names, data):
-            metrics = evaluate_segmentation(network, folder, args.out / kind / Path(name).name, SegEvalConfig(
+            metrics = evaluate_segmentation(network, folder, args.out / key / Path(name).name, SegEvalConfig(
                 overlays=args.overlays, max_images=args.max_images, threads=args.threads))
-            results[kind]["sets"][name] = {key: metrics[key] for key in METRICS} | {
+            results[key]["sets"][name] = {key: metrics[key] for key in METRICS} | {
                 "arrangement": metrics["arrangement"], "split": metrics["split"], "path": str(folder)}
     table = markdown(results, args.threads)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -19,6 +19,8 @@ def test_the_benchmark_compares_both_models_on_every_set(tmp_path, monkeypatch):
     data = write_tiny_coco(tmp_path / "data", {"val": 2})
     files = {}
     for kind, config, build in (("ssnet", SSNetConfig(swin=TINY_SWIN, detector=TINY_DETECTOR), build_ssnet),
+                                ("ssnet_rgbd", SSNetConfig(input_channels=4, swin=TINY_SWIN, detector=TINY_DETECTOR),
+                                 build_ssnet),
                                 ("maskrcnn", MaskRCNNConfig(resnet=ResNetConfig(depth=18), detector=TINY_DETECTOR),
                                  build_maskrcnn)):
         files[kind] = tmp_path / f"{kind}.pt"
@@ -28,14 +30,16 @@ def test_the_benchmark_compares_both_models_on_every_set(tmp_path, monkeypatch):
     spec.loader.exec_module(module)
     out = tmp_path / "out"
     monkeypatch.setattr(sys, "argv", ["segmentation.py", "--data", str(data), "--ssnet", str(files["ssnet"]),
-                                      "--maskrcnn", str(files["maskrcnn"]), "--threads", "1", "--runs", "1",
+                                      "--maskrcnn", str(files["maskrcnn"]), "--also", str(files["ssnet_rgbd"]),
+                                      "--threads", "1", "--runs", "1",
                                       "--warmup", "0", "--overlays", "0", "--out", str(out)])
     module.main()
     results = json.loads((out / "segmentation.json").read_text())["results"]
-    assert set(results) == {"ssnet", "maskrcnn"}
+    assert set(results) == {"ssnet", "maskrcnn", "ssnet_rgbd"}
+    assert results["ssnet_rgbd"]["input"] == "rgbd" and results["ssnet_rgbd"]["kind"] == "ssnet"
     for model in results.values():
         assert model["latency_ms"]["frame"]["median"] > 0
         metrics = model["sets"]["data"]
         assert metrics["n_images"] == 2 and 0.0 <= metrics["mean_iou"] <= 1.0
     text = (out / "segmentation.md").read_text()
-    assert "0.743" in text and "0.718" in text
+    assert "0.743" in text and "0.718" in text and "SS-Net (RGB-D)" in text
