@@ -22,7 +22,7 @@ import numpy as np
 
 from ssargsim.perception.grasping.antipodal import label_grasps
 from ssargsim.perception.grasping.decoding import GraspPeaks
-from ssargsim.perception.structures import GraspRectangles, angle_difference
+from ssargsim.perception.structures import angle_difference
 from ssargsim.planning.config import VerifyConfig
 
 
@@ -47,32 +47,28 @@ def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth
     chosen: list[tuple[float, float, float, float, float, bool]] = []  # row, col, angle, width, quality, verified
     if feasible is not None and len(feasible):
         cols, rows = feasible.centers[:, 0], feasible.centers[:, 1]
+        taken: list[int] = []
         for row, col, angle in zip(peaks.rows, peaks.cols, peaks.angles):
             near = (np.hypot(cols - col, rows - row) <= config.match_px) \
                 & (angle_difference(feasible.angles, angle) < config.match_angle)
             if near.any():
-                k = np.flatnonzero(near)[np.argmin(np.hypot(cols[near] - col, rows[near] - row))]
-                chosen.append(_grasp(feasible, k, quality, True))
+                k = int(np.flatnonzero(near)[np.argmin(np.hypot(cols[near] - col, rows[near] - row))])
+                if k not in taken:  # two peaks snapped to one grasp give it once
+                    taken.append(k)
         h, w = quality.shape
         at = quality[np.clip(np.round(rows).astype(int), 0, h - 1), np.clip(np.round(cols).astype(int), 0, w - 1)]
         for k in np.argsort(-at, kind="stable"):
-            if len(chosen) >= max_grasps:
+            if len(taken) >= max_grasps:
                 break
-            if all(max(abs(cols[k] - c), abs(rows[k] - r)) >= config.min_distance for r, c, *_ in chosen):
-                chosen.append(_grasp(feasible, k, quality, True))
-    for row, col, angle, width, q in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths, peaks.qualities):
-        if len(chosen) >= max_grasps:
-            break
-        if not any(v for *_, v in chosen):
-            chosen.append((float(row), float(col), float(angle), float(width), float(q), False))
+            if all(max(abs(cols[k] - cols[j]), abs(rows[k] - rows[j])) >= config.min_distance for j in taken):
+                taken.append(int(k))
+        chosen = [(float(rows[k]), float(cols[k]), float(feasible.angles[k]), float(feasible.openings[k]),
+                   float(at[k]), True) for k in taken]
+    if not chosen:  # nothing feasible: the network's own peaks, unverified
+        chosen = [(float(r), float(c), float(a), float(wd), float(q), False)
+                  for r, c, a, wd, q in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths, peaks.qualities)]
     chosen = chosen[:max_grasps]
     columns = list(zip(*chosen)) if chosen else [()] * 6
     arrays = [np.asarray(c, dtype=np.float64) for c in columns[:5]]
     return VerifiedPeaks(GraspPeaks(*arrays), np.asarray(columns[5], dtype=bool))
 
-
-def _grasp(feasible: GraspRectangles, k: int, quality: np.ndarray, verified: bool) -> tuple[float, float, float, float, float, bool]:
-    col, row = feasible.centers[k]
-    h, w = quality.shape
-    q = float(quality[int(np.clip(round(row), 0, h - 1)), int(np.clip(round(col), 0, w - 1))])
-    return float(row), float(col), float(feasible.angles[k]), float(feasible.openings[k]), q, verified
