@@ -40,10 +40,9 @@ from ssargsim.bench.metrics import wilson_interval
 from ssargsim.control.executor import Executor
 from ssargsim.datasets.grasp_dataset import object_parts
 from ssargsim.datasets.grasp_scenes import GraspSceneConfig, grasp_scene, scene_samples
-from ssargsim.datasets.procedural import write_procedural_objects
+from ssargsim.datasets.pool import load_objects
 from ssargsim.errors import GeometryError
 from ssargsim.outcomes import Outcome
-from ssargsim.paths import cache_dir
 from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.weights import GraspNetwork, load_grasp_network, resolve_weights
 from ssargsim.planning.config import CascadeConfig, PoseConfig, VerifyConfig
@@ -54,7 +53,6 @@ from ssargsim.planning.ssargnet.view import SquareView, object_view
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import Capture
-from ssargsim.sim.objects import ObjectLibrary
 
 FIRST_SCENE = 2_000_000
 """Scene indices from here on: beyond any data set's and the label validation's."""
@@ -101,11 +99,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     names_or_paths = args.network or ["argnet", "baseline", "grconvnet", "argnet_object"]
     networks = {name: load_grasp_network(resolve_weights(name)) for name in names_or_paths}
-    procedural, extra = [], None
-    if args.objects == "pool":
-        root = cache_dir() / "procedural" / f"seed{args.seed}"
-        procedural, extra = write_procedural_objects(root, 40, args.seed), [root]
-    library = ObjectLibrary.load(extra_roots=extra, admit_excluded=args.objects == "pool")
+    library, procedural = load_objects(args.objects, args.seed, 40)
     parts = object_parts(library, args.objects, args.seed, 0.15, procedural)
     names = sorted(set().union(*parts.values()))
     config = GraspSceneConfig()

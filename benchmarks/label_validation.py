@@ -32,16 +32,14 @@ from ssargsim.bench.metrics import wilson_interval
 from ssargsim.control.executor import Executor
 from ssargsim.datasets.grasp_dataset import object_parts
 from ssargsim.datasets.grasp_scenes import GraspSceneConfig, grasp_scene, scene_samples
-from ssargsim.datasets.procedural import write_procedural_objects
+from ssargsim.datasets.pool import load_objects
 from ssargsim.outcomes import Outcome
-from ssargsim.paths import cache_dir
 from ssargsim.perception.grasping.metrics import JacquardCriterion, correct_predictions
 from ssargsim.perception.structures import GraspRectangles
 from ssargsim.planning.config import PoseConfig
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
-from ssargsim.sim.objects import ObjectLibrary
 
 FIRST_SCENE = 1_000_000
 """Scene indices from here on: far beyond any data set's, so no trial scene is a training scene."""
@@ -76,12 +74,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    procedural = []
-    extra = None
-    if args.objects == "pool":
-        root = cache_dir() / "procedural" / f"seed{args.seed}"
-        procedural, extra = write_procedural_objects(root, 40, args.seed), [root]
-    library = ObjectLibrary.load(extra_roots=extra, admit_excluded=args.objects == "pool")
+    library, procedural = load_objects(args.objects, args.seed, 40)
     parts = object_parts(library, args.objects, args.seed, 0.15, procedural)
     names = sorted(set().union(*parts.values()))
     config, pose = GraspSceneConfig(), PoseConfig(align_normal=False)
