@@ -35,5 +35,9 @@ def test_shipped_segmentation_reproduces_the_stored_prediction(name):
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_every_shipped_segmentation_network_has_a_model_card(name):
+    from ssargsim.perception.segmentation.weights import load_segmentation_network
+
+    network = load_segmentation_network(weights_dir() / f"{name}.pt")
     card = (weights_dir() / f"{name}.md").read_text()
-    assert "ssargsim train ssnet" in card and f"--model {name}" in card
+    assert "ssargsim train ssnet" in card and f"--model {network.kind}" in card
+    assert f"Input: {network.input.upper()}" in card

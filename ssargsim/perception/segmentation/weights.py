@@ -31,15 +31,16 @@ from ssargsim.perception.weights_file import read_network_file, resolve_shipped,
 
 KINDS = {"ssnet": (SSNetConfig, build_ssnet), "maskrcnn": (MaskRCNNConfig, build_maskrcnn)}
 """The segmentation networks a file can hold: kind -> (config class, builder)."""
-SHIPPED = ("ssnet", "maskrcnn")
-"""The networks shipped in assets/weights/ (`<name>.pt`, each with a model card `<name>.md`)."""
+SHIPPED = ("ssnet", "maskrcnn", "ssnet_rgbd")
+"""The networks shipped in assets/weights/ (`<name>.pt`, each with a model card `<name>.md`):
+SS-Net and its Mask R-CNN rival on RGB (the paper's input), and SS-Net on RGB-D."""
 DISPLAY_NAMES = {"ssnet": "SS-Net", "maskrcnn": "Mask R-CNN"}
 
 Config = TypeVar("Config")
 
 
 def resolve_segmentation_weights(text: str) -> Path:
-    """The file of `--weights`: a shipped name (ssnet, maskrcnn; `default` is ssnet) or a path."""
+    """The file of `--weights`: a shipped name (ssnet, maskrcnn, ssnet_rgbd; `default` is ssnet) or a path."""
     return resolve_shipped(text, SHIPPED, "ssnet", "ssargsim train ssnet")
 
 
