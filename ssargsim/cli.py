@@ -279,6 +279,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     from ssargsim.bench.frame_plan import plan_frame
     from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
+    from ssargsim.planning.config import CascadeConfig, VerifyConfig
     from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
 
     segmenter = load_segmentation_network(resolve_segmentation_weights(args.segmentation_weights))
@@ -286,7 +287,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     torch.set_num_threads(args.threads)
     record = plan_frame(segmenter, network, Path(args.rgb), Path(args.depth), Path(args.intrinsics), args.out,
                         args.camera_pose and Path(args.camera_pose), args.table_height,
-                        args.workspace_mask and Path(args.workspace_mask), args.depth_scale)
+                        args.workspace_mask and Path(args.workspace_mask), args.depth_scale,
+                        CascadeConfig(verify=VerifyConfig() if args.verify else None))
     best = record["grasps"][0]["vector"] if record["grasps"] else None
     print(f"{args.rgb}: {record['segmentation']['instances']} masks, {len(record['grasps'])} grasps; best "
           f"(x, y, z, Rx, Ry, Rz, w) = {None if best is None else [round(v, 4) for v in best]} in the "
@@ -566,6 +568,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth-scale", type=_positive_float, help="m per depth unit (default: from the .mat, else 0.001)")
     p.add_argument("--segmentation-weights", default="ssnet")
     p.add_argument("--grasp-weights", default="argnet")
+    p.add_argument("--verify", action="store_true",
+                   help="check the network's grasps against each target's feasible antipodal grasps (ss-argnet-verified)")
     p.add_argument("--threads", type=_int_at_least(1), default=2)
     p.add_argument("--out", type=_out_dir, required=True)
     p.set_defaults(func=cmd_plan)

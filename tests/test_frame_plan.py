@@ -11,6 +11,7 @@ from ssargsim.errors import InputError, MissingDataError
 from ssargsim.perception.grasping import ArgNetConfig
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.perception.structures import BitMasks, Boxes, Instances
+from ssargsim.planning.config import CascadeConfig, VerifyConfig
 from test_cascade import _NearestNet
 
 
@@ -48,6 +49,17 @@ def test_a_recorded_frame_gives_ranked_grasps_and_pictures(tmp_path):
     assert best["position"][2] == pytest.approx(-0.42 - 0.025, abs=1e-6)
     assert (tmp_path / "out" / "grasps.png").is_file() and (tmp_path / "out" / "masks.png").is_file()
     assert json.loads((tmp_path / "out" / "grasps.json").read_text())["grasps"][0] == best
+    assert not best["verified"] and not record["verify"]
+
+
+def test_a_recorded_frame_with_the_check_gives_verified_grasps(tmp_path):
+    rgb, depth, intrinsics = _files(tmp_path)
+    network = GraspNetwork(_NearestNet(), ArgNetConfig(), 64, "stereo", 0, 0)
+    record = plan_frame(_BoxSegmenter(), network, rgb, depth, intrinsics, tmp_path / "out",
+                        config=CascadeConfig(verify=VerifyConfig()))
+    assert record["verify"] and record["grasps"][0]["verified"]
+    u, v = record["grasps"][0]["centre_uv"]
+    assert 60 <= u < 100 and 40 <= v < 80
 
 
 def test_frame_files_are_checked(tmp_path):

@@ -134,8 +134,10 @@ def plan_frame(segmenter: SegmentationNetwork, network: GraspNetwork, rgb_path: 
         "T_base_camera": T.tolist(), "frame": "robot base" if camera_pose else "camera, z towards the camera",
         "segmentation": {"model": segmenter.kind, "weights": str(segmenter.path), "instances": len(instances)},
         "grasp_network": {"model": network.name, "weights": str(network.path)},
+        "verify": config.verify is not None,
         "grasps": [g.to_dict() | {"vector": g.as_vector().tolist(), "centre_uv": g.info["centre_uv"],
-                                  "angle_image": g.info["angle_image"], "mask_index": g.info["mask_index"]}
+                                  "angle_image": g.info["angle_image"], "mask_index": g.info["mask_index"],
+                                  "verified": g.info["verified"]}
                    for g in grasps],
         "timing_s": grasps[0].info["timing"] if grasps else {"segmentation": segmentation_s},
     }
