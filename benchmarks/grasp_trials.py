@@ -29,7 +29,6 @@ import time
 from collections import Counter
 from pathlib import Path
 
-import cv2
 import mujoco
 import numpy as np
 import torch
@@ -48,7 +47,7 @@ from ssargsim.perception.grasping.weights import GraspNetwork, load_grasp_networ
 from ssargsim.planning.config import CascadeConfig, PoseConfig, VerifyConfig
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
-from ssargsim.planning.ssargnet.verification import verify_peaks
+from ssargsim.planning.ssargnet.verification import verify_in_view
 from ssargsim.planning.ssargnet.view import SquareView, object_view
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
@@ -75,9 +74,8 @@ def network_peak(network: GraspNetwork, capture: Capture, view: SquareView, mask
     maps = network.maps(single)
     peaks = decode_grasps(maps, decode, mask=view.crop(mask))
     if verify is not None:
-        px_per_m = float(capture.K[0, 0] / np.median(depth[mask & (depth > 0)]) / view.scale)
-        peaks = verify_peaks(peaks, maps.quality[0, 0].numpy(), view.crop(mask), view.crop(depth, cv2.INTER_NEAREST_EXACT),
-                             px_per_m, decode.max_grasps, verify).peaks
+        peaks = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, depth, capture.K, view, decode.max_grasps,
+                               verify).peaks
     if not len(peaks.rows):
         return None
     centre = view.to_frame(np.array([[peaks.cols[0], peaks.rows[0]]], dtype=float))[0]

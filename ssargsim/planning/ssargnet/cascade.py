@@ -22,7 +22,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from ssargsim.errors import GeometryError, InputError
@@ -33,7 +32,7 @@ from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pointcloud import depth_to_points
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
-from ssargsim.planning.ssargnet.verification import verify_peaks
+from ssargsim.planning.ssargnet.verification import verify_in_view
 from ssargsim.planning.ssargnet.view import SquareView, object_view, workspace_view
 from ssargsim.planning.strategy import highest_first, misses_near, object_heights
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
@@ -111,10 +110,8 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
         peaks = decode_grasps(maps, config.decode, mask=mask_view)
         verified = np.zeros(len(peaks), dtype=bool)
         if config.verify is not None:
-            on_target = mask & (frame.depth > 0)
-            px_per_m = float(frame.K[0, 0] / np.median(frame.depth[on_target]) / view.scale)
-            checked = verify_peaks(peaks, maps.quality[0, 0].numpy(), mask_view, view.crop(frame.depth, cv2.INTER_NEAREST_EXACT),
-                                   px_per_m, config.decode.max_grasps, config.verify)
+            checked = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, frame.depth, frame.K, view,
+                                     config.decode.max_grasps, config.verify)
             peaks, verified = checked.peaks, checked.verified
         timing["grasp"] += time.perf_counter() - clock
         clock = time.perf_counter()

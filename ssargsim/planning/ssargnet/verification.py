@@ -18,12 +18,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ssargsim.perception.grasping.antipodal import label_grasps
 from ssargsim.perception.grasping.decoding import GraspPeaks
 from ssargsim.perception.structures import angle_difference
 from ssargsim.planning.config import VerifyConfig
+from ssargsim.planning.ssargnet.view import SquareView
 
 
 @dataclass(frozen=True)
@@ -72,3 +74,12 @@ def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth
     arrays = [np.asarray(c, dtype=np.float64) for c in columns[:5]]
     return VerifiedPeaks(GraspPeaks(*arrays), np.asarray(columns[5], dtype=bool))
 
+
+
+def verify_in_view(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth: np.ndarray, K: np.ndarray,
+                   view: SquareView, max_grasps: int, config: VerifyConfig = VerifyConfig()) -> VerifiedPeaks:
+    """`verify_peaks` for a target given in the frame: mask (H, W) bool and depth (H, W, m) in frame
+    pixels, K the frame's intrinsics; `view` is the network's view the peaks and quality map are in."""
+    px_per_m = float(K[0, 0] / np.median(depth[mask & (depth > 0)]) / view.scale)
+    return verify_peaks(peaks, quality, view.crop(mask), view.crop(depth, cv2.INTER_NEAREST_EXACT), px_per_m,
+                        max_grasps, config)
