@@ -7,6 +7,7 @@ import pytest
 import trimesh
 
 from ssargsim.datasets.grasp_dataset import object_parts, write_grasp_dataset
+from ssargsim.datasets.grasp_scenes import GraspSceneConfig
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
 from ssargsim.datasets.procedural import KINDS, procedural_mesh, write_procedural_objects
 from ssargsim.errors import ConfigError, SsargsimError
@@ -29,6 +30,13 @@ def test_a_small_data_set_is_written_readable_and_resumes(tmp_path):
     with pytest.raises(SsargsimError, match="other arguments"):
         write_grasp_dataset(tmp_path, "similar", 3, seed=4, progress=False)
     assert json.loads((tmp_path / "dataset.json").read_text())["commit"]
+    # a card from before the view option resumes as the view it was made with, the workspace view
+    old = json.loads((tmp_path / "dataset.json").read_text())
+    del old["config"]["view"], old["config"]["object_view_m"]
+    (tmp_path / "dataset.json").write_text(json.dumps(old))
+    assert write_grasp_dataset(tmp_path, "similar", 3, seed=3, progress=False)["samples"] == card["samples"]
+    with pytest.raises(SsargsimError, match="other arguments"):
+        write_grasp_dataset(tmp_path, "similar", 3, seed=3, config=GraspSceneConfig(view="object"), progress=False)
 
 
 def test_the_pool_never_holds_an_unknown_or_adversarial_object(tmp_path):
