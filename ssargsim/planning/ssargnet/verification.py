@@ -9,7 +9,7 @@ stroke. Then, in this order:
      `match_angle`, snapped to the nearest such grasp (its centre, angle and opening);
   2. the feasible grasps the peaks did not find, ranked by the network's quality map at their
      centres, no two closer than `min_distance` px;
-  3. the network's own peaks, unverified (nothing feasible was found near them).
+  3. only when the target has no feasible grasp at all: the network's own peaks, unverified.
 Only observed data is used (predicted mask, robust depth): the variant is not privileged.
 Pixels are view pixels, angles radians from +col towards +row.
 """
