@@ -70,3 +70,5 @@ def test_the_verified_planner_is_the_cascade_with_the_check():
     assert planner.config.verify is not None and planner.dof == 7 and not planner.privileges
     assert make_planner("ss-argnet").config.verify is None
     assert make_planner("ss-argnet-verified-4dof").dof == 4
+    rgbd = make_planner("ss-argnet-verified-4dof-rgbd")
+    assert rgbd.dof == 4 and rgbd.config.verify is not None and rgbd.segmenter.network.input == "rgbd"

@@ -15,6 +15,7 @@
                            in the observed depth, the verified ones first (a variant, not the
                            paper's: `ssargsim.planning.ssargnet.verification`)
   ss-argnet-verified-4dof  the same, top-down (the feasible grasps are top-down grasps)
+  ss-argnet-verified-4dof-rgbd  the same on the RGB-D SS-Net's masks
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -139,8 +140,10 @@ MaskRCNNMasksPlanner = register_planner("ss-argnet-maskrcnn")(_ss_argnet(Cascade
 ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(CascadeConfig(), grasp="argnet_object"))
 RGBDMasksPlanner = register_planner("ss-argnet-rgbd")(_ss_argnet(CascadeConfig(), segmentation="ssnet_rgbd"))
 VerifiedPlanner = register_planner("ss-argnet-verified")(_ss_argnet(CascadeConfig(verify=VerifyConfig())))
-VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(
-    _ss_argnet(CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_normal=False))))
+VERIFIED_TOP_DOWN = CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_normal=False))
+VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(_ss_argnet(VERIFIED_TOP_DOWN))
+VerifiedTopDownRGBDPlanner = register_planner("ss-argnet-verified-4dof-rgbd")(
+    _ss_argnet(VERIFIED_TOP_DOWN, segmentation="ssnet_rgbd"))
 
 
 @register_planner("ss-argnet-oracle-masks")
