@@ -10,7 +10,7 @@
   ss-argnet-maskrcnn       the Mask R-CNN rival's masks instead of SS-Net's (same ARG-Net and strategy)
   ss-argnet-object-view    ARG-Net trained on, and fed, a square around each target instead of the
                            paper's view of the whole workspace (`argnet_object` weights)
-  ss-argnet-rgbd           SS-Net trained on RGB-D (`ssnet_rgbd` weights) instead of the shipped RGB one
+  ss-argnet-rgbd           SS-Net trained on RGB-D (`ssnet_rgbd` weights) instead of the default RGB one
   ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
                            in the observed depth, the verified ones first (a variant, not the
                            paper's: `ssargsim.planning.ssargnet.verification`)
@@ -140,10 +140,10 @@ MaskRCNNMasksPlanner = register_planner("ss-argnet-maskrcnn")(_ss_argnet(Cascade
 ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(CascadeConfig(), grasp="argnet_object"))
 RGBDMasksPlanner = register_planner("ss-argnet-rgbd")(_ss_argnet(CascadeConfig(), segmentation="ssnet_rgbd"))
 VerifiedPlanner = register_planner("ss-argnet-verified")(_ss_argnet(CascadeConfig(verify=VerifyConfig())))
-VERIFIED_TOP_DOWN = CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_normal=False))
-VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(_ss_argnet(VERIFIED_TOP_DOWN))
+_VERIFIED_TOP_DOWN = CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_normal=False))
+VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(_ss_argnet(_VERIFIED_TOP_DOWN))
 VerifiedTopDownRGBDPlanner = register_planner("ss-argnet-verified-4dof-rgbd")(
-    _ss_argnet(VERIFIED_TOP_DOWN, segmentation="ssnet_rgbd"))
+    _ss_argnet(_VERIFIED_TOP_DOWN, segmentation="ssnet_rgbd"))
 
 
 @register_planner("ss-argnet-oracle-masks")
