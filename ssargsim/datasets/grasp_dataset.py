@@ -89,8 +89,7 @@ def write_grasp_dataset(
         wanted = json.loads(json.dumps(card))
         # a card written before a scene option existed was made with its default (e.g. the workspace view)
         defaults = json.loads(json.dumps(asdict(GraspSceneConfig())))
-        previous["config"] = {k: v for k, v in defaults.items() if k not in previous.get("config", {})} \
-            | previous.get("config", {})
+        previous["config"] = defaults | previous.get("config", {})
         if any(previous.get(k) != v for k, v in wanted.items() if k != "n"):
             raise SsargsimError(f"{out} holds a data set made with other arguments; use another --out")
     log_path = out / "scenes.jsonl"
