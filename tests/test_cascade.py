@@ -191,3 +191,12 @@ def test_the_planner_remembers_where_its_grasps_failed():
     assert planner.plan(observation)[0].info["mask_index"] == 1
     planner.feedback(Feedback(3, first, success=False))
     assert planner.plan(observation)[0].info["mask_index"] == 0
+
+
+def test_mask_index_counts_the_masks_given_not_those_kept() -> None:
+    frame, masks = _frame()
+    tiny = np.zeros((1, *masks.shape[1:]), bool)
+    tiny[0, 5:15, 5:15] = True  # 100 px: below min_mask_pixels, dropped
+    grasps = plan_cascade(frame, np.concatenate([tiny, masks]), _network(), CascadeConfig())
+    assert grasps and {g.info["mask_index"] for g in grasps} <= {1, 2}
+    assert grasps[0].info["mask_index"] == 2  # the high box, third of the masks given

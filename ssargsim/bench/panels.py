@@ -27,6 +27,7 @@ from ssargsim.planning.registry import make_planner, privileges
 from ssargsim.planning.ssargnet.cascade import frame_view
 from ssargsim.planning.ssargnet.planner import observation_frame
 from ssargsim.planning.ssargnet.separation import separate_target
+from ssargsim.planning.ssargnet.uncovered import uncovered_targets
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import CameraRig
 from ssargsim.sim.objects import ObjectLibrary
@@ -70,7 +71,9 @@ def write_panel(scenario: Scenario, planner_name: str, library: ObjectLibrary, p
     titles = ["RGB (view)", f"{len(masks)} masks"]
     if grasps:
         best = grasps[0]
-        target = masks[best.info["mask_index"]]
+        target = (uncovered_targets(frame.depth, frame.K, frame.T_base_camera, masks, frame.workspace_center,
+                                    frame.workspace_half_extents, planner.config.uncovered)[best.info["mask_index"] - len(masks)]
+                  if best.info.get("uncovered") else masks[best.info["mask_index"]])
         single = view.crop(separate_target(target & (frame.depth > 0), frame.depth))  # Algorithm 1
         quality = planner.network.maps(single).quality[0, 0].numpy()
         tiles += [colour_map(single, cv2.COLORMAP_BONE), colour_map(quality, cv2.COLORMAP_VIRIDIS),

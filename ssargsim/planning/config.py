@@ -132,6 +132,33 @@ class VerifyConfig:
 
 
 @dataclass(frozen=True)
+class UncoveredConfig:
+    """Targets from the depth where segmentation found none (`ssargsim.planning.ssargnet.uncovered`):
+    the above-table regions of the workspace no mask covers (metres in the base frame, whose
+    z = 0 is the table top; frame pixels)."""
+
+    min_height: float = 0.006
+    """A point is above the table when higher than this; the robust depth of the bare table lies
+    within 1.8 mm of z = 0 at the 99.9th percentile (two Table III scenes)."""
+    workspace_margin: float = 0.05
+    """The search covers the pile region grown by this much on each side (objects pushed off
+    the pile stay in reach; the bin stays out)."""
+    mask_margin_px: int = 7
+    """Pixels this close to a mask belong to it (its border is not a target of its own)."""
+    min_pixels: int = 200
+    """Regions with fewer pixels are noise or slivers (the 17 mm dice covers about 420)."""
+
+    def __post_init__(self) -> None:
+        if not (self.min_height > 0.0 and self.workspace_margin >= 0.0):
+            raise ConfigError(f"UncoveredConfig: min_height > 0 m and workspace_margin >= 0 m; got {self}")
+        for name in ("mask_margin_px", "min_pixels"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "mask_margin_px" else 1):
+                raise ConfigError(f"UncoveredConfig.{name} = {value!r}; it must be an integer "
+                                  f"{'>= 0' if name == 'mask_margin_px' else '>= 1'}")
+
+
+@dataclass(frozen=True)
 class CascadeConfig:
     """The SS-ARGNet cascade (`ssargsim.planning.ssargnet.cascade`) and its ablations."""
 
@@ -150,6 +177,9 @@ class CascadeConfig:
     verify: VerifyConfig | None = None
     """Check the peaks against the target's feasible antipodal grasps in the observed depth
     (`ssargsim.planning.ssargnet.verification`; a variant, not the paper's); None: as the paper."""
+    uncovered: UncoveredConfig | None = None
+    """When the masks give no grasp, plan on the above-table regions no mask covers (objects the
+    segmentation network missed; a variant, not the paper's); None: as the paper (no grasp)."""
     max_targets: int = 6
     """Targets given to the grasp network per cycle, at most (in strategy order)."""
     max_grasps: int = 3

@@ -9,7 +9,9 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
   4. grasp prediction: the network's four maps, the best peaks inside the target's mask (with
      `verify`, checked against the target's feasible antipodal grasps, the verified ones first);
   5. pose: each peak to a 7-DoF grasp in the base frame (Eq. 9–16, `ssargsim.planning.pose`),
-     closing to the predicted width (or the full stroke with `fixed_width`).
+     closing to the predicted width (or the full stroke with `fixed_width`);
+  6. with `uncovered` (a variant), a frame whose masks gave no grasp is planned again on the
+     above-table regions no mask covers (`ssargsim.planning.ssargnet.uncovered`).
 With the strategy the grasps come target by target in height order; without it, all targets'
 grasps sorted by quality (the global maximum first: the paper's ablation). Every grasp carries
 `info["timing"]`: the seconds of each stage of the cycle and `response`, their sum (the paper's
@@ -32,6 +34,7 @@ from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pointcloud import depth_to_points
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
+from ssargsim.planning.ssargnet.uncovered import uncovered_targets
 from ssargsim.planning.ssargnet.verification import verify_in_view
 from ssargsim.planning.ssargnet.view import SquareView, object_view, workspace_view
 from ssargsim.planning.strategy import highest_first, misses_near, object_heights
@@ -77,13 +80,36 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
 
     `segmentation_s` is the time the masks took (reported in each grasp's timing); `misses` are
     the surface points (base frame, m) of the episode's failed grasps (`config.give_up_after`).
+    With `config.uncovered`, a frame whose masks give no grasp is planned again on the
+    above-table regions no mask covers (their grasps carry `info["uncovered"]` and a
+    `mask_index` counting on after the masks').
     """
     masks = np.asarray(masks, dtype=bool)
     if masks.ndim != 3 or masks.shape[1:] != frame.depth.shape:
         raise InputError(f"masks {masks.shape} must be a (K, H, W) stack on the {frame.depth.shape} depth image")
     timing = {"segmentation": segmentation_s, "strategy": 0.0, "separation": 0.0, "grasp": 0.0, "pose": 0.0}
+    grasps = _plan_targets(frame, masks, network, config, fingers, misses, timing)
+    if not grasps and config.uncovered is not None:
+        clock = time.perf_counter()
+        regions = uncovered_targets(frame.depth, frame.K, frame.T_base_camera, masks, frame.workspace_center,
+                                    frame.workspace_half_extents, config.uncovered)
+        timing["segmentation"] += time.perf_counter() - clock
+        grasps = _plan_targets(frame, regions, network, config, fingers, misses, timing)
+        for grasp in grasps:
+            grasp.info.update(mask_index=grasp.info["mask_index"] + len(masks), uncovered=True)
+    timing["response"] = sum(timing.values())
+    for grasp in grasps:
+        grasp.info["timing"] = dict(timing)
+    return grasps[: config.max_grasps]
+
+
+def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
+                  fingers: Fingers | None, misses: Sequence[np.ndarray], timing: dict[str, float]) -> list[Grasp]:
+    """Steps 2–5 on the masks: the grasps in the cascade's order (not yet cut to `max_grasps`),
+    each stage's seconds added to `timing`."""
     start = time.perf_counter()
-    masks = masks[[(m & (frame.depth > 0)).sum() >= config.min_mask_pixels for m in masks]]
+    kept = np.flatnonzero([(m & (frame.depth > 0)).sum() >= config.min_mask_pixels for m in masks])
+    masks = masks[kept]
     labels = np.zeros(frame.depth.shape, dtype=np.int32)
     for k, mask in enumerate(masks, start=1):
         labels[mask & (labels == 0)] = k
@@ -95,7 +121,7 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
     order = (highest_first(heights, failures, config.give_up_after) if config.collision_free
              else sorted(heights, key=lambda target: target in given_up))
     view = frame_view(frame, network.size)
-    timing["strategy"] = time.perf_counter() - start
+    timing["strategy"] += time.perf_counter() - start
     per_target: list[list[Grasp]] = []
     for target in order[: config.max_targets]:
         mask = masks[target - 1]
@@ -128,7 +154,7 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
                 continue  # no depth under the peak: the next peak
             if opening is not None:
                 grasp = Grasp(grasp.position, grasp.rotvec, opening, grasp.quality, None, grasp.info)
-            grasp.info.update({"mask_index": int(target - 1), "height_m": heights[target],
+            grasp.info.update({"mask_index": int(kept[target - 1]), "height_m": heights[target],
                                "failures_near": failures.get(target, 0),
                                "opening_px": float(width) * view.scale, "verified": bool(ok)})
             found.append(grasp)
@@ -140,10 +166,8 @@ def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
             break
     grasps = [g for found in per_target for g in found]
     if not config.collision_free:  # the global maximum of quality over all targets (given-up ones last)
-        grasps.sort(key=lambda g: (g.info["mask_index"] + 1 in given_up, -g.quality))
+        given_up_masks = {int(kept[t - 1]) for t in given_up}
+        grasps.sort(key=lambda g: (g.info["mask_index"] in given_up_masks, -g.quality))
     if config.verify is not None:  # a verified grasp on a lower target before an unverified one (stable)
         grasps.sort(key=lambda g: not g.info["verified"])
-    timing["response"] = sum(timing.values())
-    for grasp in grasps:
-        grasp.info["timing"] = dict(timing)
-    return grasps[: config.max_grasps]
+    return grasps

@@ -16,6 +16,10 @@
                            paper's: `ssargsim.planning.ssargnet.verification`)
   ss-argnet-verified-4dof  the same, top-down (the feasible grasps are top-down grasps)
   ss-argnet-verified-4dof-rgbd  the same on the RGB-D SS-Net's masks
+  ss-argnet-uncovered      when SS-Net's masks give no grasp, the above-table regions no mask covers
+                           become the targets (objects too small for SS-Net, e.g. the 17 mm dice;
+                           a variant: `ssargsim.planning.ssargnet.uncovered`)
+  ss-argnet-verified-4dof-uncovered  the verified top-down variant with the same fallback
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -23,13 +27,14 @@ when a cascade planner is built, not when the registry loads (listing planners s
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from ssargsim.grasp import Grasp
-from ssargsim.planning.config import CascadeConfig, PoseConfig, VerifyConfig
+from ssargsim.planning.config import CascadeConfig, PoseConfig, UncoveredConfig, VerifyConfig
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pose import Fingers
@@ -144,6 +149,9 @@ _VERIFIED_TOP_DOWN = CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_
 VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(_ss_argnet(_VERIFIED_TOP_DOWN))
 VerifiedTopDownRGBDPlanner = register_planner("ss-argnet-verified-4dof-rgbd")(
     _ss_argnet(_VERIFIED_TOP_DOWN, segmentation="ssnet_rgbd"))
+UncoveredPlanner = register_planner("ss-argnet-uncovered")(_ss_argnet(CascadeConfig(uncovered=UncoveredConfig())))
+VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-uncovered")(
+    _ss_argnet(replace(_VERIFIED_TOP_DOWN, uncovered=UncoveredConfig())))
 
 
 @register_planner("ss-argnet-oracle-masks")
