@@ -89,12 +89,20 @@ def label_grasps(
     jaw = max(1, int(round(config.pad_width * px_per_m)))
     finger = max(1, int(round(config.finger_thickness * px_per_m)))
     found_centres, found_theta, found_opening = [], [], []
+    reach = int(np.ceil(stroke / 2.0 + finger)) + jaw + 2  # px a grasp on the target can touch
     for theta in np.arange(config.angles) * np.pi / config.angles:
         # Rotate the view by -theta so that the closing direction theta becomes +x (columns).
         turn = cv2.getRotationMatrix2D(centre, float(np.degrees(theta)), 1.0)
-        m = cv2.warpAffine(big_target, turn, (side, side), flags=cv2.INTER_NEAREST).astype(bool)
-        o = cv2.warpAffine(big_obstacle, turn, (side, side), flags=cv2.INTER_NEAREST).astype(bool)
-        index = np.broadcast_to(np.arange(side), (side, side))
+        m = cv2.warpAffine(big_target, turn, (side, side), flags=cv2.INTER_NEAREST)
+        if not m.any():
+            continue
+        # Only the window around the rotated target is analysed: the same numbers, less work.
+        x, y, bw, bh = cv2.boundingRect(m)
+        r0, c0 = max(y - reach, 0), max(x - reach, 0)
+        r1, c1 = min(y + bh + reach, side), min(x + bw + reach, side)
+        m = m[r0:r1, c0:c1].astype(bool)
+        o = cv2.warpAffine(big_obstacle, turn, (side, side), flags=cv2.INTER_NEAREST)[r0:r1, c0:c1].astype(bool)
+        index = np.broadcast_to(np.arange(c0, c1), m.shape)
         # Runs along each row: first and last column of the run through each target pixel.
         starts = np.where(m & ~np.pad(m, ((0, 0), (1, 0)))[:, :-1], index, 0)
         left = np.maximum.accumulate(starts, axis=1)
@@ -108,23 +116,24 @@ def label_grasps(
         half = np.maximum(index - low, high - index) + 0.5  # the opening must be centred on the grasp
         opening = 2.0 * half + 2.0 * margin
         ok = all_on & (shortest >= config.parallel * (high - low + 1)) & (opening <= stroke)
-        ok &= (np.arange(side)[:, None] % config.stride == 0) & (index % config.stride == 0)
-        r, c = np.nonzero(ok)
+        ok &= (np.arange(r0, r1)[:, None] % config.stride == 0) & (index % config.stride == 0)
+        r, c = np.nonzero(ok)  # window px
         if len(r) == 0:
             continue
         # Finger volumes: columns [c + opening/2, + finger] and the mirror, rows of the pad strip.
         integral = cv2.integral(o.astype(np.uint8))
         half_open = opening[r, c] / 2.0
         hits = np.zeros(len(r), dtype=np.int64)
-        r0, r1 = np.clip(r - jaw // 2, 0, side), np.clip(r - jaw // 2 + jaw, 0, side)
+        wh, ww = m.shape
+        top, bottom = np.clip(r - jaw // 2, 0, wh), np.clip(r - jaw // 2 + jaw, 0, wh)
         for sign in (-1.0, 1.0):
             inner = c + sign * half_open
-            a = np.clip(np.floor(np.minimum(inner, inner + sign * finger)), 0, side).astype(int)
-            b = np.clip(np.ceil(np.maximum(inner, inner + sign * finger)) + 1, 0, side).astype(int)
-            hits += integral[r1, b] - integral[r0, b] - integral[r1, a] + integral[r0, a]
+            a = np.clip(np.floor(np.minimum(inner, inner + sign * finger)), 0, ww).astype(int)
+            b = np.clip(np.ceil(np.maximum(inner, inner + sign * finger)) + 1, 0, ww).astype(int)
+            hits += integral[bottom, b] - integral[top, b] - integral[bottom, a] + integral[top, a]
         free = hits == 0
         back = cv2.invertAffineTransform(turn)
-        xy = np.stack([c[free], r[free], np.ones(int(free.sum()))], axis=1) @ back.T - pad
+        xy = np.stack([c[free] + c0, r[free] + r0, np.ones(int(free.sum()))], axis=1) @ back.T - pad
         near = np.hypot(*(xy - centroid).T) <= config.max_com_offset * px_per_m
         found_centres.append(xy[near])
         found_theta.append(np.full(int(near.sum()), theta))
