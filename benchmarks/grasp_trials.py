@@ -42,7 +42,7 @@ from ssargsim.datasets.grasp_scenes import GraspSceneConfig, grasp_scene, scene_
 from ssargsim.datasets.pool import load_objects
 from ssargsim.errors import GeometryError
 from ssargsim.outcomes import Outcome
-from ssargsim.perception.grasping.decoding import decode_grasps
+from ssargsim.perception.grasping.decoding import GraspPeaks, decode_grasps
 from ssargsim.perception.grasping.weights import GraspNetwork, load_grasp_network, resolve_weights
 from ssargsim.planning.config import CascadeConfig, PoseConfig, VerifyConfig
 from ssargsim.planning.pose import Fingers, grasp_pose
@@ -58,11 +58,15 @@ FIRST_SCENE = 2_000_000
 POSES = {"top-down": PoseConfig(align_normal=False), "7-dof": PoseConfig()}
 
 
-def network_peak(network: GraspNetwork, capture: Capture, view: SquareView, mask: np.ndarray,
-                 verify: VerifyConfig | None = None) -> tuple[np.ndarray, float, float] | None:
-    """The network's best grasp inside `mask` (frame bool): centre (frame px), angle (rad),
-    opening (frame px); None when no peak qualifies. Fed as the cascade feeds it; `verify`:
-    checked as the verified variant checks it (`ssargsim.planning.ssargnet.verification`)."""
+Peak = tuple[np.ndarray, float, float] | None
+"""A grasp in the frame: centre (frame px), angle (rad), opening (frame px); None: no grasp."""
+
+
+def network_peaks(network: GraspNetwork, capture: Capture, view: SquareView, mask: np.ndarray,
+                  verify: VerifyConfig | None = None) -> tuple[Peak, Peak]:
+    """The network's best grasp inside `mask` (frame bool), fed as the cascade feeds it, and (with
+    `verify`, else None) the best grasp once checked as the verified variant checks it
+    (`ssargsim.planning.ssargnet.verification`), both from one forward pass."""
     decode = CascadeConfig().decode
     depth = capture.depth
     if network.name == "grconvnet":  # the whole scene, as GR-ConvNet is used
@@ -73,13 +77,17 @@ def network_peak(network: GraspNetwork, capture: Capture, view: SquareView, mask
         single = view.crop(separate_target(mask & (depth > 0), depth))  # Algorithm 1
     maps = network.maps(single)
     peaks = decode_grasps(maps, decode, mask=view.crop(mask))
-    if verify is not None:
-        peaks = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, depth, capture.K, view, decode.max_grasps,
-                               verify).peaks
-    if not len(peaks.rows):
-        return None
-    centre = view.to_frame(np.array([[peaks.cols[0], peaks.rows[0]]], dtype=float))[0]
-    return centre, float(peaks.angles[0]), float(peaks.widths[0]) * view.scale
+
+    def first(found: GraspPeaks) -> Peak:
+        if not len(found.rows):
+            return None
+        centre = view.to_frame(np.array([[found.cols[0], found.rows[0]]], dtype=float))[0]
+        return centre, float(found.angles[0]), float(found.widths[0]) * view.scale
+
+    if verify is None:
+        return first(peaks), None
+    checked = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, depth, capture.K, view, decode.max_grasps, verify)
+    return first(peaks), first(checked.peaks)
 
 
 def main() -> None:
@@ -128,11 +136,10 @@ def main() -> None:
                              float(sample.grasps.openings[k]) * view.scale)
                     candidates.append(("labels", "top-down", label))
                 for name, network in networks.items():
-                    peak = network_peak(network, capture, view, mask)
+                    peak, checked = network_peaks(network, capture, view, mask, VerifyConfig() if args.verify else None)
                     candidates += [(name, pose, peak) for pose in POSES]
                     if args.verify:
-                        peak = network_peak(network, capture, view, mask, VerifyConfig())
-                        candidates += [(f"{name}+verified", pose, peak) for pose in POSES]
+                        candidates += [(f"{name}+verified", pose, checked) for pose in POSES]
                 for name, pose, peak in candidates:
                     trial = {"scene": scene, "object": sample.name, "arrangement": sample.arrangement,
                              "network": name, "pose": pose}
