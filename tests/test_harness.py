@@ -131,19 +131,16 @@ def test_resume_after_a_kill_gives_the_same_summary(scenario, reference, tmp_pat
     assert [_strip(a) for a in RunFolder(tmp_path).attempts()] == [_strip(a) for a in ref_attempts]
 
 
-def test_finished_run_is_not_redone_and_commits_are_kept(scenario, reference):
+def test_finished_run_is_not_redone_and_keeps_its_provenance(scenario, reference):
     out, _ = reference
     before = (out / "attempts.jsonl").read_text()
     run = json.loads((out / "run.json").read_text())
-    run["commits"].insert(0, {"commit": "0" * 40, "dirty": False})  # as if started under another commit
+    run["commits"].insert(0, {"commit": "0" * 40, "dirty": False})  # as if run under another commit
+    run["workers"] = 7
     (out / "run.json").write_text(json.dumps(run))
     run_benchmark([scenario], "oracle", out, progress=False)
     assert (out / "attempts.jsonl").read_text() == before
-    commits = json.loads((out / "run.json").read_text())["commits"]
-    from ssargsim.provenance import git_commit
-
-    assert commits[0]["commit"] == "0" * 40 and commits[-1] == git_commit()
-    assert len(commits) == len({c["commit"] + str(c["dirty"]) for c in commits})
+    assert json.loads((out / "run.json").read_text()) == run  # nothing ran: commits and workers as they were
 
 
 def test_results_do_not_depend_on_workers(scenario, reference, tmp_path):

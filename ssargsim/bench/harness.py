@@ -317,13 +317,14 @@ def run_benchmark(
                 "command, or choose another --out"
             )
         commits = previous.get("commits", [])
-    if now["git"] not in commits:
-        commits.append(now["git"])
-    run_path.write_text(json.dumps({"config": run_config, "commits": commits, **now, "workers": workers,
-                                       "executor": executor, "ray_address": ray_address}, indent=1))
     folder.drop_unfinished()
     done = {r.key for r in folder.finished_rounds()}
     pending = [job for job in jobs if (job[0].name, job[1]) not in done]
+    if pending or not run_path.exists():  # a finished run keeps the provenance of the code that ran it
+        if now["git"] not in commits:
+            commits.append(now["git"])
+        run_path.write_text(json.dumps({"config": run_config, "commits": commits, **now, "workers": workers,
+                                           "executor": executor, "ray_address": ray_address}, indent=1))
     video_dir = folder.out / "videos" if config.video else None
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(pending), unit="round", disable=not progress,
                desc=planner_name, dynamic_ncols=True)
