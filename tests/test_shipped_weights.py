@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -72,3 +73,15 @@ def test_the_verified_planner_is_the_cascade_with_the_check():
     assert make_planner("ss-argnet-verified-4dof").dof == 4
     rgbd = make_planner("ss-argnet-verified-4dof-rgbd")
     assert rgbd.dof == 4 and rgbd.config.verify is not None and rgbd.segmenter.network.input == "rgbd"
+
+
+@pytest.mark.skipif("argnet" not in PRESENT, reason="assets/weights/argnet.pt is not shipped")
+def test_the_uncovered_planners_add_only_the_fallback():
+    from ssargsim.planning.registry import make_planner
+
+    plain, fallback = make_planner("ss-argnet"), make_planner("ss-argnet-uncovered")
+    assert plain.config.uncovered is None and fallback.config.uncovered is not None
+    assert replace(fallback.config, uncovered=None) == plain.config and not fallback.privileges
+    verified = make_planner("ss-argnet-verified-4dof-uncovered")
+    assert verified.dof == 4 and verified.config.verify is not None and verified.config.uncovered is not None
+    assert replace(verified.config, uncovered=None) == make_planner("ss-argnet-verified-4dof").config
