@@ -58,6 +58,23 @@ def test_a_tilted_low_grasp_clears_the_table_over_the_whole_closing_sweep():
     assert grasp.position[2] == pytest.approx(0.002 + open_drop, abs=1e-9)
 
 
+def test_with_a_contact_slack_the_tips_clear_the_table_only_down_to_the_contact_gap():
+    fingers = Fingers(lambda gap: 0.023 - 0.012 * gap / 0.085)  # 23 mm closed, 11 mm open
+    thin = _plane(0.015)  # a 15 mm plate: 25 mm below its top would be under the table
+    closed = grasp_pose([100.0, 80.0], 0.0, 70.0, thin, K, T_BASE_CAMERA, fingers=fingers)
+    width = 70.0 * 0.485 / FX  # 68 mm
+    assert closed.width == pytest.approx(width)
+    assert closed.position[2] == pytest.approx(0.002 + 0.023)  # closed tips 2 mm above the table
+    slack = 0.01
+    contact = grasp_pose([100.0, 80.0], 0.0, 70.0, thin, K, T_BASE_CAMERA, PoseConfig(contact_slack=slack),
+                         fingers=fingers)
+    # Top-down, the tips are lowest at the smallest gap of the sweep: the width less the slack.
+    assert contact.position[2] == pytest.approx(0.002 + 0.023 - 0.012 * (width - slack) / 0.085)
+    assert contact.position[2] < closed.position[2] - 0.005
+    with pytest.raises(ConfigError, match="contact_slack"):
+        PoseConfig(contact_slack=-0.01)
+
+
 def test_the_image_angle_sets_the_closing_axis():
     grasp = grasp_pose([100.0, 80.0], math.pi / 2, 40.0, _plane(0.05), K, T_BASE_CAMERA)
     # Image +v is camera +y, which is base -y.

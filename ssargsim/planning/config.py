@@ -92,6 +92,11 @@ class PoseConfig:
     """How far the TCP goes beyond the grasp point along the approach (m)."""
     table_clearance: float = 0.002
     """Fingertips stay this far above the table."""
+    contact_slack: float | None = None
+    """None: the fingertips clear the table over the whole closing motion, down to closed. A
+    value (m; a variant, not the paper's): only down to the predicted width less this, where the
+    fingers meet the target (how the oracle places its grasps); they may touch the table if it is
+    narrower still."""
     table_height: float | None = 0.0
     """The table top's z in the base frame (m; the cell's is 0); None: no table is known (a frame
     planned in the camera's frame), the fingertips are not kept off one."""
@@ -107,6 +112,8 @@ class PoseConfig:
                 raise ConfigError(f"PoseConfig.{name} = {value!r}; it must be an integer >= 0 px")
         if not 0.0 <= self.min_width <= GRIPPER_MAX_WIDTH:
             raise ConfigError(f"PoseConfig.min_width = {self.min_width!r}; it must be in [0, {GRIPPER_MAX_WIDTH}] m")
+        if self.contact_slack is not None and not (isinstance(self.contact_slack, (int, float)) and self.contact_slack >= 0.0):
+            raise ConfigError(f"PoseConfig.contact_slack = {self.contact_slack!r}; give metres >= 0 or None")
         if not self.normal_radius > 0.0 or self.grasp_depth < 0.0 or self.table_clearance < 0.0:
             raise ConfigError(f"PoseConfig: normal_radius > 0 and grasp_depth, table_clearance >= 0 m; got {self}")
         if not 0.0 <= self.max_tilt <= np.pi / 2:

@@ -16,7 +16,9 @@ The TCP goes `grasp_depth` into the object along the approach, and no deeper tha
 fingertips `table_clearance` above the table (`table_height`, z = 0 in the cell's base frame)
 over the whole closing motion: from the opening the executor opens to (`Fingers`) down to closed,
 the 2F-85's tips sweep forward (11 mm beyond the TCP open, 23 mm closed) while their lateral
-offset, which a tilted approach turns into height, shrinks.
+offset, which a tilted approach turns into height, shrinks. With `contact_slack` (a variant) the
+sweep that must clear the table ends where the fingers meet the target, the predicted width less
+the slack: a thin object is then pinched near its base instead of at its top edge.
 """
 
 from __future__ import annotations
@@ -46,12 +48,13 @@ class Fingers:
     reach: Callable[[float], float]
     opening_margin: float = 0.0
 
-    def lowest_tip(self, tcp: np.ndarray, rotation: np.ndarray, width: float) -> float:
-        """The lowest z (m, base frame) a fingertip reaches while closing from the opening to 0."""
+    def lowest_tip(self, tcp: np.ndarray, rotation: np.ndarray, width: float, until: float = 0.0) -> float:
+        """The lowest z (m, base frame) a fingertip reaches while closing from the opening down to
+        the pad gap `until` (m; 0: fully closed)."""
         opening = min(width + self.opening_margin, GRIPPER_MAX_WIDTH)
         approach_z, closing_z = rotation[2, 2], abs(rotation[2, 0])
         return min(tcp[2] + approach_z * self.reach(gap) - closing_z * gap / 2.0
-                   for gap in np.linspace(0.0, opening, _CLOSING_SAMPLES))
+                   for gap in np.linspace(min(until, opening), opening, _CLOSING_SAMPLES))
 
 
 def centre_depth(depth: np.ndarray, uv: np.ndarray, window: int) -> float:
@@ -129,7 +132,8 @@ def grasp_pose(
     width = float(np.clip(np.linalg.norm(end_a - end_b), config.min_width, GRIPPER_MAX_WIDTH))
     tcp = centre + approach * config.grasp_depth
     if config.table_height is not None:
-        lowest = tcp[2] if fingers is None else fingers.lowest_tip(tcp, rotation, width)
+        contact = 0.0 if config.contact_slack is None else max(width - config.contact_slack, 0.0)
+        lowest = tcp[2] if fingers is None else fingers.lowest_tip(tcp, rotation, width, contact)
         floor = config.table_height + config.table_clearance
         if lowest < floor:  # back off along the approach until the tips clear the table
             tcp = tcp - approach * (floor - lowest) / max(1e-3, -approach[2])
