@@ -7,7 +7,7 @@ from ssargsim.errors import ConfigError, InputError
 from ssargsim.planning.config import CascadeConfig, UncoveredConfig
 from ssargsim.planning.ssargnet.cascade import Frame, plan_cascade
 from ssargsim.planning.ssargnet.uncovered import uncovered_targets
-from tests.test_cascade import K, T_BASE_CAMERA, _network
+from test_cascade import K, T_BASE_CAMERA, _network
 
 WORKSPACE = ((0.0, 0.0), (0.2, 0.2))
 """Pile region (base frame, m): the whole 200 x 160 image (0.2 x 0.16 m at 0.5 m) lies inside."""
