@@ -11,6 +11,7 @@ from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.ssargnet.cascade import Frame, frame_view, plan_cascade
+from ssargsim.planning.ssargnet.view import SquareView, following_view
 
 K = np.array([[500.0, 0.0, 100.0], [0.0, 500.0, 80.0], [0.0, 0.0, 1.0]])
 T_BASE_CAMERA = np.eye(4)
@@ -200,3 +201,23 @@ def test_mask_index_counts_the_masks_given_not_those_kept() -> None:
     grasps = plan_cascade(frame, np.concatenate([tiny, masks]), _network(), CascadeConfig())
     assert grasps and {g.info["mask_index"] for g in grasps} <= {1, 2}
     assert grasps[0].info["mask_index"] == 2  # the high box, third of the masks given
+
+
+def test_a_target_pushed_out_of_the_view_is_followed_only_when_asked() -> None:
+    frame, masks = _frame()
+    left = Frame(frame.rgb, frame.depth, K, T_BASE_CAMERA, view=SquareView(0, 0, 100, 64))
+    high = masks[1:]  # columns 110-139: wholly outside a view of columns 0-99
+    assert plan_cascade(left, high, _network(), CascadeConfig()) == []
+    grasps = plan_cascade(left, high, _network(), CascadeConfig(follow_target=True))
+    assert grasps and 109 <= grasps[0].info["centre_uv"][0] < 140  # on the box (view px are 1.6 frame px)
+
+
+def test_following_view_keeps_the_side_and_stays_in_the_frame() -> None:
+    view = SquareView(0, 0, 100, 64)
+    mask = np.zeros((160, 200), bool)
+    mask[10:20, 10:20] = True
+    assert following_view(view, mask) is view  # inside: unchanged
+    mask[:] = False
+    mask[60:100, 170:195] = True
+    moved = following_view(view, mask)
+    assert (moved.side, moved.size) == (100, 64) and (moved.u0, moved.v0) == (100, 30)  # clipped at the right edge

@@ -184,6 +184,10 @@ class CascadeConfig:
     verify: VerifyConfig | None = None
     """Check the peaks against the target's feasible antipodal grasps in the observed depth
     (`ssargsim.planning.ssargnet.verification`; a variant, not the paper's); None: as the paper."""
+    follow_target: bool = False
+    """A target not wholly inside the network's view of the workspace (pushed off the pile) is
+    fed in the square of the same side moved onto it (`view.following_view`; a variant, not the
+    paper's); False: as the paper (the part outside the view is never grasped)."""
     uncovered: UncoveredConfig | None = None
     """When the masks give no grasp, plan on the above-table regions no mask covers (objects the
     segmentation network missed; a variant, not the paper's); None: as the paper (no grasp)."""
@@ -217,7 +221,7 @@ class CascadeConfig:
     def __post_init__(self) -> None:
         if isinstance(self.score_threshold, bool) or not 0.0 <= self.score_threshold <= 1.0:
             raise ConfigError(f"CascadeConfig.score_threshold = {self.score_threshold!r}; it must be in [0, 1]")
-        for name in ("collision_free", "fixed_width", "normal_on_target"):
+        for name in ("collision_free", "fixed_width", "normal_on_target", "follow_target"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"CascadeConfig.{name} = {getattr(self, name)!r}; it must be True or False")
         if self.give_up_after is not None and (isinstance(self.give_up_after, bool) or not isinstance(self.give_up_after, int)

@@ -5,7 +5,8 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
   2. the collision-free strategy (Sec. V-D, `ssargsim.planning.strategy`): the objects ordered
      by height, the highest first (or, without it, every object at once);
   3. separation: Algorithm 1 on each target's mask, in the 240 x 240 workspace view (or the view
-     around the target, for a network trained on the per-object view: its weights file says);
+     around the target, for a network trained on the per-object view: its weights file says; with
+     `follow_target`, a variant, the same square moved onto a target that has left it);
   4. grasp prediction: the network's four maps, the best peaks inside the target's mask (with
      `verify`, checked against the target's feasible antipodal grasps, the verified ones first);
   5. pose: each peak to a 7-DoF grasp in the base frame (Eq. 9–16, `ssargsim.planning.pose`),
@@ -36,7 +37,7 @@ from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.planning.ssargnet.uncovered import uncovered_targets
 from ssargsim.planning.ssargnet.verification import verify_in_view
-from ssargsim.planning.ssargnet.view import SquareView, object_view, workspace_view
+from ssargsim.planning.ssargnet.view import SquareView, following_view, object_view, workspace_view
 from ssargsim.planning.strategy import highest_first, misses_near, object_heights
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
@@ -120,7 +121,7 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
     given_up = {t for t, n in failures.items() if config.give_up_after is not None and n >= config.give_up_after}
     order = (highest_first(heights, failures, config.give_up_after) if config.collision_free
              else sorted(heights, key=lambda target: target in given_up))
-    view = frame_view(frame, network.size)
+    view = base_view = frame_view(frame, network.size)
     timing["strategy"] += time.perf_counter() - start
     per_target: list[list[Grasp]] = []
     for target in order[: config.max_targets]:
@@ -128,6 +129,8 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         clock = time.perf_counter()
         if network.view == "object":  # the network learnt a square around each target: feed it that
             view = object_view(mask, frame.depth, frame.K, network.object_view_m, network.size)
+        elif config.follow_target:
+            view = following_view(base_view, mask)
         single = view.crop(separate_target(mask & (frame.depth > 0), frame.depth))  # Algorithm 1
         mask_view = view.crop(mask)
         timing["separation"] += time.perf_counter() - clock

@@ -21,7 +21,8 @@
                            a variant: `ssargsim.planning.ssargnet.uncovered`)
   ss-argnet-verified-4dof-uncovered  the verified top-down variant with the same fallback
   ss-argnet-plus           the same, the fingertips kept off the table only down to where they meet
-                           the target (`PoseConfig.contact_slack`): every measured change at once
+                           the target (`PoseConfig.contact_slack`), and the view moved onto a target
+                           pushed out of it (`CascadeConfig.follow_target`): every measured change at once
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -155,7 +156,8 @@ UncoveredPlanner = register_planner("ss-argnet-uncovered")(_ss_argnet(CascadeCon
 VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-uncovered")(
     _ss_argnet(replace(_VERIFIED_TOP_DOWN, uncovered=UncoveredConfig())))
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(replace(
-    _VERIFIED_TOP_DOWN, uncovered=UncoveredConfig(), pose=PoseConfig(align_normal=False, contact_slack=0.01))))
+    _VERIFIED_TOP_DOWN, uncovered=UncoveredConfig(), pose=PoseConfig(align_normal=False, contact_slack=0.01),
+    follow_target=True)))
 
 
 @register_planner("ss-argnet-oracle-masks")

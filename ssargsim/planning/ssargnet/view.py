@@ -105,3 +105,19 @@ def object_view(mask: np.ndarray, depth: np.ndarray, K: np.ndarray, side_m: floa
     u0 = int(np.clip(round((cols.min() + cols.max() + 1 - side) / 2), 0, w - side))
     v0 = int(np.clip(round((rows.min() + rows.max() + 1 - side) / 2), 0, h - side))
     return SquareView(u0, v0, side, size)
+
+
+def following_view(view: SquareView, mask: np.ndarray) -> SquareView:
+    """`view` if it holds every pixel of `mask` (H, W bool, frame px), else the square of the same
+    side and size (so the same scale) centred on the mask's bounding box and shifted to lie inside
+    the frame: a target pushed out of the paper's view of the workspace stays in the network's."""
+    rows, cols = np.nonzero(np.asarray(mask, dtype=bool))
+    if not len(rows) or (cols.min() >= view.u0 and cols.max() < view.u0 + view.side
+                         and rows.min() >= view.v0 and rows.max() < view.v0 + view.side):
+        return view
+    h, w = mask.shape
+    if view.side > min(h, w):
+        raise InputError(f"{view} does not fit a {w} x {h} frame")
+    u0 = int(np.clip(round((cols.min() + cols.max() + 1 - view.side) / 2), 0, w - view.side))
+    v0 = int(np.clip(round((rows.min() + rows.max() + 1 - view.side) / 2), 0, h - view.side))
+    return SquareView(u0, v0, view.side, view.size)
