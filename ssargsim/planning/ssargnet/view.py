@@ -100,7 +100,13 @@ def object_view(mask: np.ndarray, depth: np.ndarray, K: np.ndarray, side_m: floa
         raise InputError("object_view needs a mask with valid depth and a side > 0 m")
     h, w = depth.shape
     z = float(np.median(depth[valid]))
-    side = int(min(round(side_m * K[0, 0] / z), h, w))
+    return _square_on(mask, int(min(round(side_m * K[0, 0] / z), h, w)), size)
+
+
+def _square_on(mask: np.ndarray, side: int, size: int) -> SquareView:
+    """The square of `side` px centred on the (non-empty) mask's bounding box, shifted to lie
+    inside the frame (side <= the frame's height and width)."""
+    h, w = mask.shape
     rows, cols = np.nonzero(mask)
     u0 = int(np.clip(round((cols.min() + cols.max() + 1 - side) / 2), 0, w - side))
     v0 = int(np.clip(round((rows.min() + rows.max() + 1 - side) / 2), 0, h - side))
@@ -118,6 +124,4 @@ def following_view(view: SquareView, mask: np.ndarray) -> SquareView:
     h, w = mask.shape
     if view.side > min(h, w):
         raise InputError(f"{view} does not fit a {w} x {h} frame")
-    u0 = int(np.clip(round((cols.min() + cols.max() + 1 - view.side) / 2), 0, w - view.side))
-    v0 = int(np.clip(round((rows.min() + rows.max() + 1 - view.side) / 2), 0, h - view.side))
-    return SquareView(u0, v0, view.side, view.size)
+    return _square_on(np.asarray(mask, dtype=bool), view.side, view.size)
