@@ -52,6 +52,18 @@ def test_a_peak_closing_along_the_long_side_gives_way_to_the_best_feasible_grasp
     assert min(gaps) >= VerifyConfig().min_distance
 
 
+def test_a_target_nearly_as_wide_as_the_stroke_is_verified_with_the_tight_margin():
+    mask, depth = _box(slice(20, 80), slice(31, 69))  # 76 mm across: with 5 mm each side, 86 mm > 85 mm
+    peak = _peaks(np.deg2rad(27.0))  # the network's angle off the short side: a chord of 85.3 mm
+    loose = verify_peaks(peak, _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1)
+    assert loose.verified.tolist() == [False]
+    tight = verify_peaks(peak, _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1, config=VerifyConfig(tight_margin=0.002))
+    assert tight.verified.tolist() == [True]
+    assert angle_difference(tight.peaks.angles[0], 0.0) < np.deg2rad(8)  # across the short side
+    assert 38.0 <= tight.peaks.widths[0] <= 42.5  # the box (38 px) within the stroke (42.5 px)
+    assert abs(tight.peaks.cols[0] - 49.5) <= 1.0  # centred between the sides
+
+
 def test_with_nothing_feasible_the_network_peaks_stay_unverified():
     mask, depth = _box(slice(20, 80), slice(20, 80))  # 120 mm both ways: wider than the stroke
     peaks = _peaks(0.3)
@@ -76,3 +88,5 @@ def test_the_verified_cascade_marks_its_grasps_and_closes_to_the_feasible_openin
 def test_verify_config_is_checked():
     with pytest.raises(ConfigError, match="match_px"):
         VerifyConfig(match_px=0.0)
+    with pytest.raises(ConfigError, match="tight_margin"):
+        VerifyConfig(tight_margin=0.005)  # not tighter than the antipodal config's 5 mm

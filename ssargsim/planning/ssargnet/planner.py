@@ -22,7 +22,9 @@
   ss-argnet-verified-4dof-uncovered  the verified top-down variant with the same fallback
   ss-argnet-plus           the same, the fingertips kept off the table only down to where they meet
                            the target (`PoseConfig.contact_slack`), and the view moved onto a target
-                           pushed out of it (`CascadeConfig.follow_target`): every measured change at once
+                           pushed out of it (`CascadeConfig.follow_target`), and targets nearly as
+                           wide as the stroke verified with the fingers 2 mm beside them
+                           (`VerifyConfig.tight_margin`): every measured change at once
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -156,8 +158,8 @@ UncoveredPlanner = register_planner("ss-argnet-uncovered")(_ss_argnet(CascadeCon
 VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-uncovered")(
     _ss_argnet(replace(_VERIFIED_TOP_DOWN, uncovered=UncoveredConfig())))
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(replace(
-    _VERIFIED_TOP_DOWN, uncovered=UncoveredConfig(), pose=PoseConfig(align_normal=False, contact_slack=0.01),
-    follow_target=True)))
+    _VERIFIED_TOP_DOWN, verify=VerifyConfig(tight_margin=0.002), uncovered=UncoveredConfig(),
+    pose=PoseConfig(align_normal=False, contact_slack=0.01), follow_target=True)))
 
 
 @register_planner("ss-argnet-oracle-masks")
