@@ -5,7 +5,7 @@ import pytest
 import torch
 from torch import nn
 
-from ssargsim.errors import InputError
+from ssargsim.errors import ConfigError, InputError
 from ssargsim.perception.grasping import ArgNetConfig, GraspMaps
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.config import CascadeConfig
@@ -221,3 +221,31 @@ def test_following_view_keeps_the_side_and_stays_in_the_frame() -> None:
     mask[60:100, 170:195] = True
     moved = following_view(view, mask)
     assert (moved.side, moved.size) == (100, 64) and (moved.u0, moved.v0) == (100, 30)  # clipped at the right edge
+
+
+def test_following_view_keeps_a_border_around_the_target() -> None:
+    view = SquareView(0, 0, 100, 64)
+    mask = np.zeros((160, 200), bool)
+    mask[40:60, 85:95] = True  # inside, 5 px from the view's right edge
+    assert following_view(view, mask, border=4) is view
+    moved = following_view(view, mask, border=6)
+    assert (moved.u0, moved.v0, moved.side) == (40, 0, 100)  # centred on columns 85-94, rows clipped at the top
+
+
+def test_targets_pushed_off_the_workspace_are_not_grasped() -> None:
+    frame, masks = _frame()  # the low box's points lie about x = -0.038 m, the high box's about x = +0.021 m
+    near = Frame(frame.rgb, frame.depth, K, T_BASE_CAMERA, workspace_center=(-0.04, 0.0),
+                 workspace_half_extents=(0.02, 0.05))
+    grasps = plan_cascade(near, masks, _network(), CascadeConfig(workspace_margin=0.02))
+    assert grasps and {g.info["mask_index"] for g in grasps} == {0}
+    wider = plan_cascade(near, masks, _network(), CascadeConfig(workspace_margin=0.05))
+    assert wider[0].info["mask_index"] == 1  # the high box back in: the highest first
+    with pytest.raises(InputError, match="workspace_margin needs"):
+        plan_cascade(frame, masks, _network(), CascadeConfig(workspace_margin=0.05))
+
+
+def test_cascade_config_margins_are_checked() -> None:
+    with pytest.raises(ConfigError, match="follow_margin"):
+        CascadeConfig(follow_margin=-0.01)
+    with pytest.raises(ConfigError, match="workspace_margin"):
+        CascadeConfig(workspace_margin=-0.01)

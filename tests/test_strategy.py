@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ssargsim.errors import InputError
-from ssargsim.planning.strategy import highest_first, misses_near, object_heights
+from ssargsim.planning.strategy import highest_first, misses_near, object_heights, outside_workspace
 
 
 def _scene() -> tuple[np.ndarray, np.ndarray]:
@@ -42,6 +42,15 @@ def test_failures_count_for_the_objects_near_their_surface_points():
     assert misses_near(points, labels, [1, 2, 3], [on_3, near_2], radius=0.01) == {2: 1, 3: 1}
     assert misses_near(points, labels, [1, 2], [on_3], radius=0.03) == {}  # object 2: 3.35 cm
     assert misses_near(points, labels, [1, 2, 3], [], radius=0.01) == {}
+
+
+def test_objects_outside_the_workspace_by_more_than_the_margin():
+    points, labels = _scene()
+    points[..., 0] = np.arange(6)[None, :] * 0.01  # medians: object 1 at x = 5 mm, 2 at 25 mm, 3 at 45 mm
+    points[..., 1] = 0.0
+    # x in [20 - 10 - 4, 20 + 10 + 4] mm: object 1 is 1 mm outside, object 3 11 mm; 4 has no point
+    assert outside_workspace(points, labels, [1, 2, 3, 4], (0.02, 0.0), (0.01, 0.5), margin=0.004) == {1, 3}
+    assert outside_workspace(points, labels, [1, 2, 3], (0.02, 0.0), (0.01, 0.5), margin=0.03) == set()
 
 
 def test_shapes_are_checked():

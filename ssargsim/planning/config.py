@@ -194,9 +194,18 @@ class CascadeConfig:
     """Check the peaks against the target's feasible antipodal grasps in the observed depth
     (`ssargsim.planning.ssargnet.verification`; a variant, not the paper's); None: as the paper."""
     follow_target: bool = False
-    """A target not wholly inside the network's view of the workspace (pushed off the pile) is
-    fed in the square of the same side moved onto it (`view.following_view`; a variant, not the
-    paper's); False: as the paper (the part outside the view is never grasped)."""
+    """A target not inside the network's view of the workspace with `follow_margin` to spare
+    (pushed off the pile, or at the view's edge) is fed in the square of the same side moved onto
+    it (`view.following_view`; a variant, not the paper's); False: as the paper (the part outside
+    the view is never grasped)."""
+    follow_margin: float = 0.0
+    """Room (m, at the target's depth) the view must hold around a target before `follow_target`
+    leaves it in place: 0.055, the 2F-85's half stroke and a finger, keeps the open fingers in the
+    view, where the network and the check see them."""
+    workspace_margin: float | None = None
+    """Targets whose points' median lies farther than this outside the workspace (m, base frame)
+    are not grasped: pushed off the pile region, the benchmark counts them lost (5 cm beyond it).
+    Needs the frame's workspace. None: every target, as the paper."""
     uncovered: UncoveredConfig | None = None
     """When the masks give no grasp, plan on the above-table regions no mask covers (objects the
     segmentation network missed; a variant, not the paper's); None: as the paper (no grasp)."""
@@ -238,6 +247,11 @@ class CascadeConfig:
             raise ConfigError(f"CascadeConfig.give_up_after = {self.give_up_after!r}; give an integer >= 1 or None")
         if not self.miss_radius > 0.0:
             raise ConfigError(f"CascadeConfig.miss_radius = {self.miss_radius!r}; it must be > 0 m")
+        if not (isinstance(self.follow_margin, (int, float)) and self.follow_margin >= 0.0):
+            raise ConfigError(f"CascadeConfig.follow_margin = {self.follow_margin!r}; give metres >= 0")
+        if self.workspace_margin is not None and not (
+                isinstance(self.workspace_margin, (int, float)) and self.workspace_margin >= 0.0):
+            raise ConfigError(f"CascadeConfig.workspace_margin = {self.workspace_margin!r}; give metres >= 0 or None")
         for name in ("max_targets", "max_grasps", "min_mask_pixels", "height_stride"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

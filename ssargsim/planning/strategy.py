@@ -41,6 +41,19 @@ def object_heights(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], m
             for object_id, start, end in zip(ids, starts, ends) if end - start >= min_points}
 
 
+def outside_workspace(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], center: tuple[float, float],
+                      half_extents: tuple[float, float], margin: float) -> set[int]:
+    """The object ids whose points' median (x, y) lies farther than `margin` (m) outside the
+    workspace rectangle (`center`, `half_extents`: base frame, m). points and labels as in
+    `object_heights`; ids without a valid point are not counted outside."""
+    valid = np.isfinite(points[..., 0]) & (labels != 0)
+    found, xy = labels[valid], points[valid][:, :2]
+    limit = np.asarray(half_extents, dtype=float) + margin
+    return {int(object_id) for object_id in ids
+            if (found == object_id).any()
+            and (np.abs(np.median(xy[found == object_id], axis=0) - np.asarray(center, dtype=float)) > limit).any()}
+
+
 def failed_surface_point(feedback: Feedback) -> np.ndarray | None:
     """The surface point (base frame, m) of an executed grasp that failed; None otherwise."""
     if feedback.grasp is None or feedback.success or "surface_point" not in feedback.grasp.info:

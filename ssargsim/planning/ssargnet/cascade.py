@@ -38,7 +38,7 @@ from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.planning.ssargnet.uncovered import uncovered_targets
 from ssargsim.planning.ssargnet.verification import verify_in_view
 from ssargsim.planning.ssargnet.view import SquareView, following_view, object_view, workspace_view
-from ssargsim.planning.strategy import highest_first, misses_near, object_heights
+from ssargsim.planning.strategy import highest_first, misses_near, object_heights, outside_workspace
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
 
@@ -117,6 +117,13 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
     stride = config.height_stride
     points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, stride, where=labels > 0)
     heights = object_heights(points, labels[::stride, ::stride], list(range(1, len(masks) + 1)))
+    if config.workspace_margin is not None:
+        if frame.workspace_center is None or frame.workspace_half_extents is None:
+            raise InputError("CascadeConfig.workspace_margin needs the frame's workspace_center and "
+                             "workspace_half_extents (base frame, m); give them or set it to None")
+        outside = outside_workspace(points, labels[::stride, ::stride], heights, frame.workspace_center,
+                                    frame.workspace_half_extents, config.workspace_margin)
+        heights = {t: h for t, h in heights.items() if t not in outside}
     failures = misses_near(points, labels[::stride, ::stride], heights, misses, config.miss_radius)
     given_up = {t for t, n in failures.items() if config.give_up_after is not None and n >= config.give_up_after}
     order = (highest_first(heights, failures, config.give_up_after) if config.collision_free
@@ -130,7 +137,8 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         if network.view == "object":  # the network learnt a square around each target: feed it that
             view = object_view(mask, frame.depth, frame.K, network.object_view_m, network.size)
         elif config.follow_target:
-            view = following_view(base_view, mask)
+            border = config.follow_margin * frame.K[0, 0] / float(np.median(frame.depth[mask & (frame.depth > 0)]))
+            view = following_view(base_view, mask, int(np.ceil(border)))
         single = view.crop(separate_target(mask & (frame.depth > 0), frame.depth))  # Algorithm 1
         mask_view = view.crop(mask)
         timing["separation"] += time.perf_counter() - clock

@@ -22,9 +22,12 @@
   ss-argnet-verified-4dof-uncovered  the verified top-down variant with the same fallback
   ss-argnet-plus           the same, the fingertips kept off the table only down to where they meet
                            the target (`PoseConfig.contact_slack`), and the view moved onto a target
-                           pushed out of it (`CascadeConfig.follow_target`), and targets nearly as
+                           pushed out of it or to its edge (`CascadeConfig.follow_target`,
+                           `follow_margin`), no target pushed off the workspace (`workspace_margin`),
+                           and targets nearly as
                            wide as the stroke verified with the fingers 2 mm beside them
                            (`VerifyConfig.tight_margin`): every measured change at once
+  ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -157,9 +160,11 @@ VerifiedTopDownRGBDPlanner = register_planner("ss-argnet-verified-4dof-rgbd")(
 UncoveredPlanner = register_planner("ss-argnet-uncovered")(_ss_argnet(CascadeConfig(uncovered=UncoveredConfig())))
 VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-uncovered")(
     _ss_argnet(replace(_VERIFIED_TOP_DOWN, uncovered=UncoveredConfig())))
-PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(replace(
-    _VERIFIED_TOP_DOWN, verify=VerifyConfig(tight_margin=0.002), uncovered=UncoveredConfig(),
-    pose=PoseConfig(align_normal=False, contact_slack=0.01), follow_target=True)))
+_PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(tight_margin=0.002), uncovered=UncoveredConfig(),
+               pose=PoseConfig(align_normal=False, contact_slack=0.01), follow_target=True, follow_margin=0.055,
+               workspace_margin=0.05)
+PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
+PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
 
 
 @register_planner("ss-argnet-oracle-masks")

@@ -113,13 +113,14 @@ def _square_on(mask: np.ndarray, side: int, size: int) -> SquareView:
     return SquareView(u0, v0, side, size)
 
 
-def following_view(view: SquareView, mask: np.ndarray) -> SquareView:
-    """`view` if it holds every pixel of `mask` (H, W bool, frame px), else the square of the same
-    side and size (so the same scale) centred on the mask's bounding box and shifted to lie inside
-    the frame: a target pushed out of the paper's view of the workspace stays in the network's."""
+def following_view(view: SquareView, mask: np.ndarray, border: int = 0) -> SquareView:
+    """`view` if it holds every pixel of `mask` (H, W bool, frame px) with `border` px to spare on
+    every side, else the square of the same side and size (so the same scale) centred on the
+    mask's bounding box and shifted to lie inside the frame: a target pushed out of the paper's
+    view of the workspace, or to its edge, stays in the network's with room around it."""
     rows, cols = np.nonzero(np.asarray(mask, dtype=bool))
-    if not len(rows) or (cols.min() >= view.u0 and cols.max() < view.u0 + view.side
-                         and rows.min() >= view.v0 and rows.max() < view.v0 + view.side):
+    if not len(rows) or (cols.min() - border >= view.u0 and cols.max() + border < view.u0 + view.side
+                         and rows.min() - border >= view.v0 and rows.max() + border < view.v0 + view.side):
         return view
     h, w = mask.shape
     if view.side > min(h, w):
