@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from ssargsim.errors import ConfigError
+from ssargsim.perception.grasping.antipodal import AntipodalConfig, label_grasps
 from ssargsim.perception.grasping.decoding import GraspPeaks
 from ssargsim.perception.structures import angle_difference
 from ssargsim.planning.config import CascadeConfig, VerifyConfig
@@ -52,16 +53,29 @@ def test_a_peak_closing_along_the_long_side_gives_way_to_the_best_feasible_grasp
     assert min(gaps) >= VerifyConfig().min_distance
 
 
-def test_a_target_nearly_as_wide_as_the_stroke_is_verified_with_the_tight_margin():
+def test_a_target_nearly_as_wide_as_the_stroke_is_verified_in_the_relaxed_pass():
     mask, depth = _box(slice(20, 80), slice(31, 69))  # 76 mm across: with 5 mm each side, 86 mm > 85 mm
     peak = _peaks(np.deg2rad(27.0))  # the network's angle off the short side: a chord of 85.3 mm
     loose = verify_peaks(peak, _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1)
     assert loose.verified.tolist() == [False]
-    tight = verify_peaks(peak, _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1, config=VerifyConfig(tight_margin=0.002))
+    tight = verify_peaks(peak, _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1, config=VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002)))
     assert tight.verified.tolist() == [True]
     assert angle_difference(tight.peaks.angles[0], 0.0) < np.deg2rad(8)  # across the short side
     assert 38.0 <= tight.peaks.widths[0] <= 42.5  # the box (38 px) within the stroke (42.5 px)
     assert abs(tight.peaks.cols[0] - 49.5) <= 1.0  # centred between the sides
+
+
+def test_an_off_centre_chord_of_a_disc_wider_than_the_stroke_passes_only_with_a_taper_allowed():
+    rows, cols = np.mgrid[:100, :100]
+    mask = (rows - 50) ** 2 + (cols - 50) ** 2 <= 21.4 ** 2  # 85.6 mm across (a tuna can lying flat)
+    depth = np.where(mask, 0.667, 0.70).astype(np.float32)
+    strict = AntipodalConfig(opening_margin=0.002)
+    assert not len(label_grasps(mask, depth, PX_PER_M, strict))  # the widest chord under a centred pad is too wide
+    tapered = label_grasps(mask, depth, PX_PER_M, AntipodalConfig(opening_margin=0.002, parallel=0.5))
+    assert len(tapered)
+    offsets = np.hypot(*(tapered.centers - 50).T) / PX_PER_M
+    assert np.all((offsets > 0.015) & (offsets < 0.035))  # off-centre chords, as the oracle grasps it
+    assert np.all(tapered.openings <= 0.085 * PX_PER_M)
 
 
 def test_with_nothing_feasible_the_network_peaks_stay_unverified():
@@ -88,5 +102,5 @@ def test_the_verified_cascade_marks_its_grasps_and_closes_to_the_feasible_openin
 def test_verify_config_is_checked():
     with pytest.raises(ConfigError, match="match_px"):
         VerifyConfig(match_px=0.0)
-    with pytest.raises(ConfigError, match="tight_margin"):
-        VerifyConfig(tight_margin=0.005)  # not tighter than the antipodal config's 5 mm
+    with pytest.raises(ConfigError, match="relaxed"):
+        VerifyConfig(relaxed=0.002)

@@ -132,19 +132,18 @@ class VerifyConfig:
     """...and whose closing direction differs by less than this (rad)."""
     min_distance: int = 10
     """Feasible grasps ranked by quality are kept at least this far apart (view px)."""
-    tight_margin: float | None = None
-    """Where no grasp of a target is feasible with `antipodal.opening_margin`, the analysis is
-    repeated with this room beside the target on each side (m) before the network's unverified
-    peaks are taken: a target nearly as wide as the stroke (the 79 mm sponge for the 2F-85's
-    85 mm) has top-down grasps only with the open fingers close beside it. None: no second pass."""
+    relaxed: AntipodalConfig | None = None
+    """Where no grasp of a target is feasible with `antipodal`, the analysis is repeated with these
+    looser settings before the network's unverified peaks are taken: e.g. the open fingers 2 mm
+    beside the target (`opening_margin`) for a target nearly as wide as the stroke (the 79 mm
+    sponge for the 2F-85's 85 mm), and pads over a tapering part (`parallel`) for an off-centre
+    chord of a disc wider than the stroke. None: no second pass."""
 
     def __post_init__(self) -> None:
         if not (self.match_px > 0 and 0 < self.match_angle <= np.pi / 2 and self.min_distance >= 1):
             raise ConfigError(f"VerifyConfig: match_px > 0, match_angle in (0, pi/2], min_distance >= 1; got {self}")
-        if self.tight_margin is not None and not (
-                isinstance(self.tight_margin, (int, float)) and 0.0 <= self.tight_margin < self.antipodal.opening_margin):
-            raise ConfigError(f"VerifyConfig.tight_margin = {self.tight_margin!r}; give metres in "
-                              f"[0, antipodal.opening_margin = {self.antipodal.opening_margin}) or None")
+        if self.relaxed is not None and not isinstance(self.relaxed, AntipodalConfig):
+            raise ConfigError(f"VerifyConfig.relaxed = {self.relaxed!r}; give an AntipodalConfig or None")
 
 
 @dataclass(frozen=True)

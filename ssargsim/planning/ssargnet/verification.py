@@ -4,8 +4,8 @@ The network proposes; the target's top view checks. The antipodal analysis that 
 grasp data (`ssargsim.perception.grasping.antipodal`) runs on the predicted mask and the
 measured depth in the network's view and gives the target's feasible top-down grasps: both
 fingers land beside the target, nothing stands in the finger volumes, the opening fits the
-stroke; where no grasp passes, the analysis is repeated with the fingers closer beside the
-target (`tight_margin`), for targets nearly as wide as the stroke. Then, in this order:
+stroke; where no grasp passes, the analysis is repeated with looser settings (`relaxed`), for
+targets nearly as wide as the stroke or wider. Then, in this order:
   1. each network peak within `match_px` of a feasible grasp whose angle differs by less than
      `match_angle`, snapped to the nearest such grasp (its centre, angle and opening);
   2. the feasible grasps the peaks did not find, ranked by the network's quality map at their
@@ -17,7 +17,7 @@ Pixels are view pixels, angles radians from +col towards +row.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -47,8 +47,8 @@ def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth
     metre at the target's depth.
     """
     feasible = label_grasps(mask, depth, px_per_m, config.antipodal) if (mask & (depth > 0)).any() else None
-    if feasible is not None and not len(feasible) and config.tight_margin is not None:
-        feasible = label_grasps(mask, depth, px_per_m, replace(config.antipodal, opening_margin=config.tight_margin))
+    if feasible is not None and not len(feasible) and config.relaxed is not None:
+        feasible = label_grasps(mask, depth, px_per_m, config.relaxed)
     chosen: list[tuple[float, float, float, float, float, bool]] = []  # row, col, angle, width, quality, verified
     if feasible is not None and len(feasible):
         cols, rows = feasible.centers[:, 0], feasible.centers[:, 1]
