@@ -57,3 +57,16 @@ def test_bad_input_is_refused():
         label_grasps(np.zeros_like(mask), depth, PX_PER_M)
     with pytest.raises(ConfigError):
         AntipodalConfig(parallel=0.0)
+
+
+def test_a_disc_wider_than_the_stroke_has_off_centre_grasps_only_with_a_looser_parallel_rule():
+    px_per_m = 500.0  # 2 mm per px
+    rows, cols = np.mgrid[:100, :100]
+    mask = (rows - 50) ** 2 + (cols - 50) ** 2 <= 21.4 ** 2  # 85.6 mm across (a tuna can lying flat)
+    depth = np.where(mask, 0.667, 0.70).astype(np.float32)
+    assert not len(label_grasps(mask, depth, px_per_m, AntipodalConfig(opening_margin=0.002)))
+    tapered = label_grasps(mask, depth, px_per_m, AntipodalConfig(opening_margin=0.002, parallel=0.5))
+    assert len(tapered)
+    offsets = np.hypot(*(tapered.centers - 50).T) / px_per_m
+    assert np.all((offsets > 0.015) & (offsets < 0.035))  # off-centre chords (the oracle's: 24 mm)
+    assert np.all(tapered.openings <= 0.085 * px_per_m)

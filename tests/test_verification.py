@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ssargsim.errors import ConfigError
-from ssargsim.perception.grasping.antipodal import AntipodalConfig, label_grasps
+from ssargsim.perception.grasping.antipodal import AntipodalConfig
 from ssargsim.perception.grasping.decoding import GraspPeaks
 from ssargsim.perception.structures import angle_difference
 from ssargsim.planning.config import CascadeConfig, VerifyConfig
@@ -63,19 +63,6 @@ def test_a_target_nearly_as_wide_as_the_stroke_is_verified_in_the_relaxed_pass()
     assert angle_difference(tight.peaks.angles[0], 0.0) < np.deg2rad(8)  # across the short side
     assert 38.0 <= tight.peaks.widths[0] <= 42.5  # the box (38 px) within the stroke (42.5 px)
     assert abs(tight.peaks.cols[0] - 49.5) <= 1.0  # centred between the sides
-
-
-def test_an_off_centre_chord_of_a_disc_wider_than_the_stroke_passes_only_with_a_taper_allowed():
-    rows, cols = np.mgrid[:100, :100]
-    mask = (rows - 50) ** 2 + (cols - 50) ** 2 <= 21.4 ** 2  # 85.6 mm across (a tuna can lying flat)
-    depth = np.where(mask, 0.667, 0.70).astype(np.float32)
-    strict = AntipodalConfig(opening_margin=0.002)
-    assert not len(label_grasps(mask, depth, PX_PER_M, strict))  # the widest chord under a centred pad is too wide
-    tapered = label_grasps(mask, depth, PX_PER_M, AntipodalConfig(opening_margin=0.002, parallel=0.5))
-    assert len(tapered)
-    offsets = np.hypot(*(tapered.centers - 50).T) / PX_PER_M
-    assert np.all((offsets > 0.015) & (offsets < 0.035))  # off-centre chords, as the oracle grasps it
-    assert np.all(tapered.openings <= 0.085 * PX_PER_M)
 
 
 def test_with_nothing_feasible_the_network_peaks_stay_unverified():

@@ -24,9 +24,8 @@
                            the target (`PoseConfig.contact_slack`), and the view moved onto a target
                            pushed out of it or to its edge (`CascadeConfig.follow_target`,
                            `follow_margin`), no target pushed off the workspace (`workspace_margin`),
-                           and a looser second check (`VerifyConfig.relaxed`: the fingers 2 mm
-                           beside the target, pads over a taper) where the first finds no grasp:
-                           every measured change at once
+                           and a second check with the fingers 2 mm beside the target where the
+                           first finds no grasp (`VerifyConfig.relaxed`): every measured change at once
   ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
@@ -161,7 +160,7 @@ VerifiedTopDownRGBDPlanner = register_planner("ss-argnet-verified-4dof-rgbd")(
 UncoveredPlanner = register_planner("ss-argnet-uncovered")(_ss_argnet(CascadeConfig(uncovered=UncoveredConfig())))
 VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-uncovered")(
     _ss_argnet(replace(_VERIFIED_TOP_DOWN, uncovered=UncoveredConfig())))
-_PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002, parallel=0.5)),
+_PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002)),
                uncovered=UncoveredConfig(),
                pose=PoseConfig(align_normal=False, contact_slack=0.01), follow_target=True, follow_margin=0.055,
                workspace_margin=0.05)
