@@ -152,3 +152,6 @@ def test_table4_runs_its_groups_and_the_ablation_report_reads_only_the_stacked_o
     overall = report["by_planner"]["oracle"]["overall"]
     assert overall["rounds"] == 2 and overall["n_objects"] == 4  # unknown-adjacent is left out
     assert "Paired difference" in (out / "collision_ablation.md").read_text()
+    tables.collision_ablation_report(out, tables.profile("quick"), 0, pair, stem="collision_ablation_oracle-geometric")
+    assert {"collision_ablation_oracle-geometric.md", "collision_ablation_oracle-geometric.json"} <= {
+        f.name for f in out.iterdir()}

@@ -249,7 +249,7 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
     """Runs every planner on Table IV's groups; writes table4.md, table4.csv, table4.json (planner ->
     group -> metrics, OVERALL the three pooled; `_paired`: each planner minus `ss-argnet`, or the
     first planner, over the rounds both ran), and the collision ablation's report from the same
-    rounds when both of its planners ran."""
+    rounds for every planner that ran beside its `-no-cf` ablation."""
     scenarios = groups(TABLE4_GROUPS, chosen, seed_offset, scenario_file)
     run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
     out = Path(out)
@@ -265,8 +265,10 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
         results | {"_paired": {"reference": reference, "planners": paired},
                    "_provenance": _provenance(chosen, seed_offset, planners)}, indent=1))
     completion_bars(results, out / "table4.png", f"Table IV groups ({chosen.name} profile)")
-    if {"ss-argnet", "ss-argnet-no-cf"} <= set(planners):  # the ablation's rounds are among these
-        collision_ablation_report(out, chosen, seed_offset)
+    for with_cf in planners:  # an ablation's rounds are among these: collision_ablation[_<planner>].*
+        if f"{with_cf}-no-cf" in planners:
+            stem = "collision_ablation" if with_cf == "ss-argnet" else f"collision_ablation_{with_cf}"
+            collision_ablation_report(out, chosen, seed_offset, (with_cf, f"{with_cf}-no-cf"), stem)
     return results
 
 
@@ -302,9 +304,10 @@ def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, w
 
 
 def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
-                              planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf")) -> dict[str, Any]:
-    """collision_ablation.md/.json/.png from the planners' run folders under `out/runs` (a
-    collision-ablation or a Table IV bench): their stacked groups' rounds, whatever else they hold."""
+                              planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf"),
+                              stem: str = "collision_ablation") -> dict[str, Any]:
+    """`stem`.md/.json/.png from the planners' run folders under `out/runs` (a collision-ablation
+    or a Table IV bench): their stacked groups' rounds, whatever else they hold."""
     folders = {p: RunFolder(Path(out) / "runs" / p) for p in planners}
     rounds = {p: _group_rounds(f, STACKED_GROUPS) for p, f in folders.items()}
     by_planner = {p: pooled_summaries(f, rounds[p], STACKED_GROUPS) for p, f in folders.items()}
@@ -324,8 +327,8 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
     result = {"planners": list(planners), "paired_difference": paired, "by_planner": by_planner,
               "_provenance": _provenance(chosen, seed_offset, planners)}
     out = Path(out)
-    (out / "collision_ablation.md").write_text(text)
-    (out / "collision_ablation.json").write_text(json.dumps(result, indent=1))
-    completion_bars(by_planner, out / "collision_ablation.png",
+    (out / f"{stem}.md").write_text(text)
+    (out / f"{stem}.json").write_text(json.dumps(result, indent=1))
+    completion_bars(by_planner, out / f"{stem}.png",
                     f"Collision-free strategy ablation ({chosen.name} profile)")
     return result
