@@ -3,10 +3,12 @@
 One planning cycle on an RGB-D frame (robust depth, Eq. 1):
   1. segmentation: one mask per object (`ssargsim.planning.ssargnet.segmenter`);
   2. the collision-free strategy (Sec. V-D, `ssargsim.planning.strategy`): the objects ordered
-     by height, the highest first (or, without it, every object at once);
+     by height, the highest first (or, without it, every object at once); with
+     `workspace_margin` (a variant), none pushed off the workspace;
   3. separation: Algorithm 1 on each target's mask, in the 240 x 240 workspace view (or the view
      around the target, for a network trained on the per-object view: its weights file says; with
-     `follow_target`, a variant, the same square moved onto a target that has left it);
+     `follow_target`, a variant, the same square moved onto a target that has left it or lies
+     within `follow_margin` of its edge);
   4. grasp prediction: the network's four maps, the best peaks inside the target's mask (with
      `verify`, checked against the target's feasible antipodal grasps, the verified ones first);
   5. pose: each peak to a 7-DoF grasp in the base frame (Eq. 9–16, `ssargsim.planning.pose`),
