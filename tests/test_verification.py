@@ -65,6 +65,21 @@ def test_a_target_nearly_as_wide_as_the_stroke_is_verified_in_the_relaxed_pass()
     assert abs(tight.peaks.cols[0] - 49.5) <= 1.0  # centred between the sides
 
 
+def test_the_after_miss_pass_runs_only_for_a_target_already_failed_on():
+    rows, cols = np.mgrid[:100, :100]
+    mask = (rows - 50) ** 2 + (cols - 50) ** 2 <= 21.4 ** 2  # 85.6 mm across: no centred grasp fits
+    depth = np.where(mask, 0.667, 0.70).astype(np.float32)
+    config = VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002),
+                          after_miss=AntipodalConfig(opening_margin=0.002, parallel=0.5))
+    first = verify_peaks(_peaks(0.0), _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1, config=config)
+    assert first.verified.tolist() == [False]  # the network's own (centred) peak
+    retry = verify_peaks(_peaks(0.0), _bump(50, 50), mask, depth, PX_PER_M, max_grasps=1, config=config, failures=1)
+    assert retry.verified.tolist() == [True]
+    offset = np.hypot(retry.peaks.rows[0] - 50, retry.peaks.cols[0] - 50) / PX_PER_M
+    assert 0.015 < offset < 0.035  # an off-centre chord
+    assert retry.peaks.widths[0] <= 0.085 * PX_PER_M
+
+
 def test_with_nothing_feasible_the_network_peaks_stay_unverified():
     mask, depth = _box(slice(20, 80), slice(20, 80))  # 120 mm both ways: wider than the stroke
     peaks = _peaks(0.3)
@@ -91,3 +106,5 @@ def test_verify_config_is_checked():
         VerifyConfig(match_px=0.0)
     with pytest.raises(ConfigError, match="relaxed"):
         VerifyConfig(relaxed=0.002)
+    with pytest.raises(ConfigError, match="after_miss"):
+        VerifyConfig(after_miss=0.5)

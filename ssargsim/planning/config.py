@@ -138,12 +138,19 @@ class VerifyConfig:
     beside the target (`opening_margin`) for a target nearly as wide as the stroke (the 79 mm
     sponge for the 2F-85's 85 mm), and pads over a tapering part (`parallel`) for an off-centre
     chord of a disc wider than the stroke. None: no second pass."""
+    after_miss: AntipodalConfig | None = None
+    """For a target a grasp has already failed near in this episode (`CascadeConfig.miss_radius`),
+    where neither pass above finds a grasp, a third pass with these settings: e.g. pads over a
+    tapering part (`parallel` = 0.5), which gives off-centre chords of a disc wider than the
+    stroke (the 85.6 mm tuna can) but, taken at the first attempt, worse grasps of flat tools
+    than the network's own peaks. None: no third pass."""
 
     def __post_init__(self) -> None:
         if not (self.match_px > 0 and 0 < self.match_angle <= np.pi / 2 and self.min_distance >= 1):
             raise ConfigError(f"VerifyConfig: match_px > 0, match_angle in (0, pi/2], min_distance >= 1; got {self}")
-        if self.relaxed is not None and not isinstance(self.relaxed, AntipodalConfig):
-            raise ConfigError(f"VerifyConfig.relaxed = {self.relaxed!r}; give an AntipodalConfig or None")
+        for name in ("relaxed", "after_miss"):
+            if getattr(self, name) is not None and not isinstance(getattr(self, name), AntipodalConfig):
+                raise ConfigError(f"VerifyConfig.{name} = {getattr(self, name)!r}; give an AntipodalConfig or None")
 
 
 @dataclass(frozen=True)

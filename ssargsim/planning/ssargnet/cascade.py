@@ -150,7 +150,7 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         verified = np.zeros(len(peaks), dtype=bool)
         if config.verify is not None:
             checked = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, frame.depth, frame.K, view,
-                                     config.decode.max_grasps, config.verify)
+                                     config.decode.max_grasps, config.verify, failures.get(target, 0))
             peaks, verified = checked.peaks, checked.verified
         timing["grasp"] += time.perf_counter() - clock
         clock = time.perf_counter()

@@ -25,7 +25,9 @@
                            pushed out of it or to its edge (`CascadeConfig.follow_target`,
                            `follow_margin`), no target pushed off the workspace (`workspace_margin`),
                            and a second check with the fingers 2 mm beside the target where the
-                           first finds no grasp (`VerifyConfig.relaxed`): every measured change at once
+                           first finds no grasp (`VerifyConfig.relaxed`), and a third with the pads
+                           over a taper for a target already failed on (`after_miss`): every
+                           measured change at once
   ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
@@ -160,7 +162,8 @@ VerifiedTopDownRGBDPlanner = register_planner("ss-argnet-verified-4dof-rgbd")(
 UncoveredPlanner = register_planner("ss-argnet-uncovered")(_ss_argnet(CascadeConfig(uncovered=UncoveredConfig())))
 VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-uncovered")(
     _ss_argnet(replace(_VERIFIED_TOP_DOWN, uncovered=UncoveredConfig())))
-_PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002)),
+_PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002),
+                                                        after_miss=AntipodalConfig(opening_margin=0.002, parallel=0.5)),
                uncovered=UncoveredConfig(),
                pose=PoseConfig(align_normal=False, contact_slack=0.01), follow_target=True, follow_margin=0.055,
                workspace_margin=0.05)

@@ -5,7 +5,8 @@ grasp data (`ssargsim.perception.grasping.antipodal`) runs on the predicted mask
 measured depth in the network's view and gives the target's feasible top-down grasps: both
 fingers land beside the target, nothing stands in the finger volumes, the opening fits the
 stroke; where no grasp passes, the analysis is repeated with looser settings (`relaxed`), for
-targets nearly as wide as the stroke or wider. Then, in this order:
+targets nearly as wide as the stroke or wider, and, for a target already failed on in the
+episode, once more with the loosest (`after_miss`). Then, in this order:
   1. each network peak within `match_px` of a feasible grasp whose angle differs by less than
      `match_angle`, snapped to the nearest such grasp (its centre, angle and opening);
   2. the feasible grasps the peaks did not find, ranked by the network's quality map at their
@@ -39,16 +40,18 @@ class VerifiedPeaks:
 
 
 def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth: np.ndarray, px_per_m: float,
-                 max_grasps: int, config: VerifyConfig = VerifyConfig()) -> VerifiedPeaks:
+                 max_grasps: int, config: VerifyConfig = VerifyConfig(), failures: int = 0) -> VerifiedPeaks:
     """Up to `max_grasps` grasps of one target, verified ones first (see the module docstring).
 
     quality: (H, W) the network's quality map; mask: (H, W) bool, the target's predicted mask;
     depth: (H, W) the scene's depth in the same view (m, 0 = invalid); px_per_m: view pixels per
-    metre at the target's depth.
+    metre at the target's depth; failures: the failed grasps near the target this episode
+    (`after_miss` runs only when there are some).
     """
     feasible = label_grasps(mask, depth, px_per_m, config.antipodal) if (mask & (depth > 0)).any() else None
-    if feasible is not None and not len(feasible) and config.relaxed is not None:
-        feasible = label_grasps(mask, depth, px_per_m, config.relaxed)
+    for settings in (config.relaxed, config.after_miss if failures > 0 else None):
+        if settings is not None and feasible is not None and not len(feasible):
+            feasible = label_grasps(mask, depth, px_per_m, settings)
     chosen: list[tuple[float, float, float, float, float, bool]] = []  # row, col, angle, width, quality, verified
     if feasible is not None and len(feasible):
         cols, rows = feasible.centers[:, 0], feasible.centers[:, 1]
@@ -80,9 +83,10 @@ def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth
 
 
 def verify_in_view(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth: np.ndarray, K: np.ndarray,
-                   view: SquareView, max_grasps: int, config: VerifyConfig = VerifyConfig()) -> VerifiedPeaks:
+                   view: SquareView, max_grasps: int, config: VerifyConfig = VerifyConfig(),
+                   failures: int = 0) -> VerifiedPeaks:
     """`verify_peaks` for a target given in the frame: mask (H, W) bool and depth (H, W, m) in frame
     pixels, K the frame's intrinsics; `view` is the network's view the peaks and quality map are in."""
     px_per_m = float(K[0, 0] / np.median(depth[mask & (depth > 0)]) / view.scale)
     return verify_peaks(peaks, quality, view.crop(mask), view.crop(depth, cv2.INTER_NEAREST_EXACT), px_per_m,
-                        max_grasps, config)
+                        max_grasps, config, failures)
