@@ -159,7 +159,7 @@ def cmd_data_grasps(args: argparse.Namespace) -> int:
 
     config = GraspSceneConfig(view=args.view, object_view_m=args.object_view_m)
     card = write_grasp_dataset(Path(args.out), args.objects, args.n, seed=args.seed, config=config,
-                               progress=not args.quiet, executor=args.executor, workers=args.workers,
+                               tools=args.tools, progress=not args.quiet, executor=args.executor, workers=args.workers,
                                ray_address=args.ray_address)
     parts = ", ".join(f"{part} {count} samples ({len(card['parts'][part])} objects)" for part, count in card["samples"].items())
     print(f"{args.out}: {parts}; data card in {args.out}/dataset.json")
@@ -171,7 +171,7 @@ def cmd_data_segmentation(args: argparse.Namespace) -> int:
     from ssargsim.datasets.segmentation_dataset import write_segmentation_dataset
 
     run = write_segmentation_dataset(Path(args.out), args.objects, args.arrangement, args.n, seed=args.seed,
-                                     progress=not args.quiet, executor=args.executor, workers=args.workers,
+                                     tools=args.tools, progress=not args.quiet, executor=args.executor, workers=args.workers,
                                      ray_address=args.ray_address)
     images = ", ".join(f"{part} {count} images" for part, count in run.card["images"].items())
     pace = f", {run.seconds / run.new_scenes:.1f} s a scene" if run.new_scenes else ""
@@ -456,6 +456,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="workspace: the paper's 240 x 240 view of the pile region; object: a square of "
                         "--object-view-m around each target")
     q.add_argument("--object-view-m", type=_positive_float, default=0.25, help="side of the object view (m)")
+    q.add_argument("--tools", type=_int_at_least(0), default=0,
+                   help="--objects pool: add this many tool-like procedural composites (a handle and a head; "
+                        "ssargsim.datasets.procedural); 0: the pool as the shipped weights learnt it")
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
     _executor_arguments(q)
@@ -467,6 +470,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="pool: the grasp data's training pool, train/val by scene; a split: test only")
     q.add_argument("--arrangement", choices=("adjacent", "stacked", "mixed"), default="mixed")
     q.add_argument("--n", type=_int_at_least(1), required=True, help="images to write (at least), one a scene")
+    q.add_argument("--tools", type=_int_at_least(0), default=0,
+                   help="--objects pool: add this many tool-like procedural composites (a handle and a head; "
+                        "ssargsim.datasets.procedural); 0: the pool as the shipped weights learnt it")
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
     _executor_arguments(q)

@@ -9,7 +9,8 @@ import trimesh
 from ssargsim.datasets.grasp_dataset import object_parts, write_grasp_dataset
 from ssargsim.datasets.grasp_scenes import GraspSceneConfig
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
-from ssargsim.datasets.procedural import KINDS, procedural_mesh, write_procedural_objects
+from ssargsim.datasets.pool import load_objects
+from ssargsim.datasets.procedural import KINDS, TOOL_KINDS, procedural_mesh, tool_mesh, tool_parts, write_procedural_objects
 from ssargsim.errors import ConfigError, SsargsimError
 from ssargsim.seeding import Stream, rng
 from ssargsim.sim.objects import ObjectLibrary
@@ -58,3 +59,31 @@ def test_procedural_shapes_are_seeded_and_centred():
         b = procedural_mesh(kind, rng(Stream.GRASP_DATA, 0, 5))
         assert isinstance(a, trimesh.Trimesh) and np.allclose(a.vertices, b.vertices)
         assert np.allclose(a.bounds.mean(axis=0), 0.0, atol=1e-9)
+
+
+def test_tool_composites_are_seeded_centred_and_made_of_parts_meeting_face_to_face():
+    for kind in TOOL_KINDS:
+        a, volume = tool_mesh(kind, rng(Stream.GRASP_DATA, 0, 7))
+        b, _ = tool_mesh(kind, rng(Stream.GRASP_DATA, 0, 7))
+        assert np.allclose(a.vertices, b.vertices) and np.allclose(a.bounds.mean(axis=0), 0.0, atol=1e-9)
+        parts = tool_parts(kind, rng(Stream.GRASP_DATA, 0, 7))
+        assert len(parts) >= 2 and volume == pytest.approx(sum(p.volume for p in parts))
+        boxes = [p.bounds for p in parts]
+        for i, first in enumerate(boxes):  # no two parts overlap (their volumes add up to the mass)
+            for second in boxes[i + 1:]:
+                overlap = np.minimum(first[1], second[1]) - np.maximum(first[0], second[0])
+                assert (overlap <= 1e-9).any()
+    hammer = tool_parts("hammer", rng(Stream.GRASP_DATA, 0, 7))
+    handle, head = (p.extents for p in hammer)
+    assert handle[0] > handle[1] and head[1] > head[0]  # a head across the handle's end
+
+
+def test_tools_join_the_pool_only_and_leave_the_shapes_as_they_were(tmp_path):
+    plain = write_procedural_objects(tmp_path / "plain", 5, seed=0)
+    with_tools = write_procedural_objects(tmp_path / "tools", 5, seed=0, tools=4)
+    assert with_tools[:5] == plain and [n.split("_")[2] for n in with_tools[5:]] == list(TOOL_KINDS)
+    assert (tmp_path / "plain" / plain[0] / "mesh.obj").read_bytes() == (tmp_path / "tools" / plain[0] / "mesh.obj").read_bytes()
+    with pytest.raises(ConfigError, match="training pool only"):
+        load_objects("unknown", 0, 40, tools=4)
+    with pytest.raises(ConfigError, match="tools >= 0"):
+        load_objects("pool", 0, 40, tools=-1)

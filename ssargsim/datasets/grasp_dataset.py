@@ -64,7 +64,7 @@ def _scene_job(shared: tuple, scene: int) -> tuple[int, str, list]:
 
 def write_grasp_dataset(
     out: Path, objects: str, n: int, seed: int = 0, config: GraspSceneConfig = GraspSceneConfig(),
-    validation_fraction: float = 0.15, procedural_count: int = 40, progress: bool = True,
+    validation_fraction: float = 0.15, procedural_count: int = 40, tools: int = 0, progress: bool = True,
     executor: str = "local", workers: int = 1, ray_address: str | None = None,
 ) -> dict:
     """Writes (or resumes) at least `n` samples; returns the data card (`dataset.json`).
@@ -78,10 +78,12 @@ def write_grasp_dataset(
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise SsargsimError(f"--out {out} is a file; give a folder")
-    library, procedural = load_objects(objects, seed, procedural_count)
+    library, procedural = load_objects(objects, seed, procedural_count, tools)
     parts = object_parts(library, objects, seed, validation_fraction, procedural)
     card = {"objects": objects, "n": n, "seed": seed, "parts": parts, "config": asdict(config),
             "validation_fraction": validation_fraction, "procedural_count": procedural_count}
+    if tools:  # recorded only when asked for: the cards of data sets made before the option stay equal
+        card["tools"] = tools
     out.mkdir(parents=True, exist_ok=True)
     card_path = out / "dataset.json"
     if card_path.exists():
@@ -90,7 +92,7 @@ def write_grasp_dataset(
         # a card written before a scene option existed was made with its default (e.g. the workspace view)
         defaults = json.loads(json.dumps(asdict(GraspSceneConfig())))
         previous["config"] = defaults | previous.get("config", {})
-        if any(previous.get(k) != v for k, v in wanted.items() if k != "n"):
+        if any(previous.get(k) != v for k, v in wanted.items() if k != "n") or previous.get("tools", 0) != tools:
             raise SsargsimError(f"{out} holds a data set made with other arguments; use another --out")
     log_path = out / "scenes.jsonl"
     done = [json.loads(line) for line in log_path.read_text().splitlines()] if log_path.exists() else []

@@ -167,7 +167,7 @@ def _scene_job(shared: tuple, scene: int) -> tuple:
 
 def write_segmentation_dataset(
     out: Path, objects: str, arrangement: str, n: int, seed: int = 0,
-    config: SegmentationDataConfig = SegmentationDataConfig(), procedural_count: int = 40, progress: bool = True,
+    config: SegmentationDataConfig = SegmentationDataConfig(), procedural_count: int = 40, tools: int = 0, progress: bool = True,
     executor: str = "local", workers: int = 1, ray_address: str | None = None,
 ) -> SegmentationDataRun:
     """Writes (or resumes) at least `n` images under `out`; the data card is `dataset.json`.
@@ -186,16 +186,20 @@ def write_segmentation_dataset(
     if out.exists() and not out.is_dir():
         raise SsargsimError(f"--out {out} is a file; give a folder")
     started = time.perf_counter()
-    library, procedural = load_objects(objects, seed, procedural_count)
+    library, procedural = load_objects(objects, seed, procedural_count, tools)
     parts = object_sets(library, objects, procedural)
     card = {"format": "COCO instance segmentation", "objects": objects, "arrangement": arrangement, "n": n,
             "seed": seed, "parts": parts, "config": asdict(config), "procedural_count": procedural_count}
+    if tools:  # recorded only when asked for: the cards of data sets made before the option stay equal
+        card["tools"] = tools
     card_path = out / "dataset.json"
     previous = json.loads(card_path.read_text()) if card_path.exists() else {}
     if previous:
         wanted = json.loads(json.dumps(card))
         differ = [k if len(repr(previous.get(k))) > 40 else f"{k} {previous.get(k)!r}"
                   for k, v in wanted.items() if k != "n" and previous.get(k) != v]
+        if previous.get("tools", 0) != tools:
+            differ.append(f"tools {previous.get('tools', 0)}")
         if differ:
             raise SsargsimError(f"{out} holds a data set made with other arguments (there: {', '.join(differ)}); "
                                 "use another --out")
