@@ -68,6 +68,13 @@ def _fraction(text: str) -> float:
     return value
 
 
+def _tools_argument(parser: argparse.ArgumentParser) -> None:
+    """`--tools N` of the data commands."""
+    parser.add_argument("--tools", type=_int_at_least(0), default=0,
+                        help="--objects pool: add this many tool-like procedural composites (a handle and a head; "
+                             "ssargsim.datasets.procedural); 0: the pool as the shipped weights learnt it")
+
+
 def _executor_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--executor", choices=("local", "ray"), default="local",
                         help="local: this process or --workers processes; ray: Ray tasks (pip install 'ssargsim[ray]')")
@@ -456,9 +463,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="workspace: the paper's 240 x 240 view of the pile region; object: a square of "
                         "--object-view-m around each target")
     q.add_argument("--object-view-m", type=_positive_float, default=0.25, help="side of the object view (m)")
-    q.add_argument("--tools", type=_int_at_least(0), default=0,
-                   help="--objects pool: add this many tool-like procedural composites (a handle and a head; "
-                        "ssargsim.datasets.procedural); 0: the pool as the shipped weights learnt it")
+    _tools_argument(q)
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
     _executor_arguments(q)
@@ -470,9 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="pool: the grasp data's training pool, train/val by scene; a split: test only")
     q.add_argument("--arrangement", choices=("adjacent", "stacked", "mixed"), default="mixed")
     q.add_argument("--n", type=_int_at_least(1), required=True, help="images to write (at least), one a scene")
-    q.add_argument("--tools", type=_int_at_least(0), default=0,
-                   help="--objects pool: add this many tool-like procedural composites (a handle and a head; "
-                        "ssargsim.datasets.procedural); 0: the pool as the shipped weights learnt it")
+    _tools_argument(q)
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
     _executor_arguments(q)

@@ -136,8 +136,7 @@ class VerifyConfig:
     """Where no grasp of a target is feasible with `antipodal`, the analysis is repeated with these
     looser settings before the network's unverified peaks are taken: e.g. the open fingers 2 mm
     beside the target (`opening_margin`) for a target nearly as wide as the stroke (the 79 mm
-    sponge for the 2F-85's 85 mm), and pads over a tapering part (`parallel`) for an off-centre
-    chord of a disc wider than the stroke. None: no second pass."""
+    sponge for the 2F-85's 85 mm). None: no second pass."""
     after_miss: AntipodalConfig | None = None
     """For a target a grasp has already failed near in this episode (`CascadeConfig.miss_radius`),
     where neither pass above finds a grasp, a third pass with these settings: e.g. pads over a
