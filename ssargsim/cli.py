@@ -210,7 +210,7 @@ def cmd_train_ssnet(args: argparse.Namespace) -> int:
     given = {"model": args.model, "input": args.input, "steps": args.steps, "batch_size": args.batch_size,
              "max_minutes": args.minutes, "seed": args.seed, "threads": args.threads,
              "validate_every": args.validate_every, "checkpoint_every": args.checkpoint_every,
-             "val_images": args.val_images, "warmup_steps": args.warmup_steps}
+             "val_images": args.val_images, "warmup_steps": args.warmup_steps, "init": args.init}
     config = SegTrainConfig(**{k: v for k, v in given.items() if v is not None})
     entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet,
                   command=" ".join(["ssargsim", *sys.argv[1:]]))
@@ -521,6 +521,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="val frames scored at each validation (default 60)")
     q.add_argument("--threads", type=_int_at_least(1), default=None, help="torch threads (default 2)")
     q.add_argument("--seed", type=_int_at_least(0), default=None, help="default 0")
+    q.add_argument("--init", default=None, metavar="WEIGHTS",
+                   help="start from these weights (a shipped name: ssnet, ssnet_rgbd, maskrcnn, or a file of the same "
+                        "--model and --input) instead of random ones; the run has its own schedule")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_train_ssnet)

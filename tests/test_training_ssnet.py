@@ -137,6 +137,20 @@ def test_a_piece_stops_at_its_time_limit_and_the_same_run_continues(data, tmp_pa
         train(grown, pieces, tiny_config(steps=4), progress=False)
 
 
+def test_a_run_can_start_from_weights_of_the_same_network_and_keeps_its_own_schedule(data, tmp_path):
+    train(data, tmp_path / "first", tiny_config(steps=2), progress=False)
+    start = tiny_config(steps=2, init=str(tmp_path / "first" / "last.pt"))
+    assert _same(ssnet.build_model(start).state_dict(), _weights(tmp_path / "first" / "last.pt"))
+    train(data, tmp_path / "tuned", start, progress=False)
+    state = torch.load(tmp_path / "tuned" / "last.pt", weights_only=False)
+    assert state["step"] == 2 and state["config"]["init"] == start.init
+    assert not _same(state["model"], _weights(tmp_path / "first" / "last.pt"))
+    with pytest.raises(ConfigError, match="another network than this run's"):
+        ssnet.build_model(tiny_config(input="rgbd", init=start.init))
+    with pytest.raises(ConfigError, match="another network than this run's"):
+        ssnet.build_model(tiny_config(model="maskrcnn", init=start.init))
+
+
 @pytest.mark.parametrize("changes, message", [
     ({"model": "unet"}, "SegTrainConfig.model = 'unet'"),
     ({"input": "depth"}, "SegTrainConfig.input = 'depth'"),

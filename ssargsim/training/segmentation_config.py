@@ -51,6 +51,10 @@ class SegTrainConfig:
     """Brightness, contrast and saturation factors are drawn from [1 - jitter, 1 + jitter]; hue shifts by
     up to jitter / 5 of a turn."""
     seed: int = 0
+    init: str = ""
+    """The weights the run starts from: a shipped name (ssnet, ssnet_rgbd, maskrcnn) or a weights file
+    whose network is this run's (same model, input and sizes); "" starts from random weights. A
+    fine-tuning run has its own schedule (warm-up, cosine) from step 0."""
     threads: int = 2
     swin: SwinConfig = field(default_factory=SwinConfig)
     """SS-Net's backbone (used when model = ssnet)."""

@@ -5,7 +5,8 @@ A frame's window (the centred crop of `window_fraction`) is resized to the netwo
 (`network_image`, 512x288 for a whole 1280x720 frame) and its masks with it (`network_targets`);
 training frames are augmented by a horizontal flip and a colour jitter of the RGB. The loss is
 Eq. 5-7 (`segmentation_loss`), optimised by AdamW on a warm-up + cosine rate (a function of the
-step) with gradient clipping.
+step) with gradient clipping. A run starts from random weights or, with `init`, from weights of
+the same network (fine-tuning, on its own schedule).
 
 Determinism: the frames of step s (consecutive items of seeded per-epoch permutations) and their
 augmentation (a generator seeded by (seed, s, item)) depend on the seed and s alone; the torch
@@ -38,8 +39,8 @@ from ssargsim.errors import ConfigError, MissingDataError
 from ssargsim.perception.grasping.networks import count_parameters
 from ssargsim.perception.segmentation import Window, build_maskrcnn, build_ssnet, network_image, segmentation_loss
 from ssargsim.perception.segmentation.targets import network_targets
-from ssargsim.perception.segmentation.weights import network_record
-from ssargsim.perception.weights_file import save_atomic
+from ssargsim.perception.segmentation.weights import network_record, resolve_segmentation_weights
+from ssargsim.perception.weights_file import read_network_file, save_atomic
 from ssargsim.training.run_folder import record_data_and_command
 from ssargsim.training.segmentation_config import RESUMABLE_CHANGES, SegTrainConfig
 from ssargsim.training.segmentation_metrics import ImagePrediction, matched_ious
@@ -124,10 +125,20 @@ def validate(model: nn.Module, frames: CocoFrames, indices: list[int], score_thr
             "val_recall_50": float(np.mean(found >= 0.5)) if found.size else None, "val_images": len(indices)}
 
 
-def build_model(config: SegTrainConfig) -> nn.Module:
-    """The run's network, randomly initialised (after torch.manual_seed)."""
+def build_model(config: SegTrainConfig, initialise: bool = True) -> nn.Module:
+    """The run's network: randomly initialised (after torch.manual_seed), then loaded from
+    `config.init` when it names weights and `initialise` (False: a checkpoint will overwrite it)."""
     network = config.network()
-    return build_ssnet(network) if config.model == "ssnet" else build_maskrcnn(network)
+    model = build_ssnet(network) if config.model == "ssnet" else build_maskrcnn(network)
+    if config.init and initialise:
+        path = resolve_segmentation_weights(config.init)
+        state = read_network_file(path)
+        if state.get("network") != network_record(network, config.window_fraction, (1, 1))["network"]:
+            raise ConfigError(f"--init {config.init}: {path} holds another network than this run's "
+                              f"({state.get('network', {}).get('kind')}, input {state.get('input')}); give "
+                              "weights of the same --model and --input, trained with the same sizes")
+        model.load_state_dict(state["model"])
+    return model
 
 
 def _optimiser(model: nn.Module, config: SegTrainConfig) -> torch.optim.Optimizer:
@@ -177,9 +188,10 @@ def train(data: Path, out: Path, config: SegTrainConfig = SegTrainConfig(), prog
     torch.set_num_threads(config.threads)
     _prepare(data, out, config, {"train": len(train_set), "val": len(val_set)}, command)
     torch.manual_seed(config.seed)
-    model = build_model(config)
+    checkpoint = out / "last.pt"
+    model = build_model(config, initialise=not checkpoint.exists())
     optimiser = _optimiser(model, config)
-    step, previous, checkpoint = 0, 0.0, out / "last.pt"
+    step, previous = 0, 0.0
     sums, count = dict.fromkeys(LOSSES, 0.0), 0
     if checkpoint.exists():
         state = torch.load(checkpoint, map_location="cpu", weights_only=False)
