@@ -26,13 +26,47 @@ def _metrics(row: dict) -> str:
             f"AP50 {row['ap50']:.3f} ({row['n_images']} images, {row['n_instances']} objects)")
 
 
+def _data_lines(data: dict | None) -> list[str]:
+    """The data section's bullets of a run's `data.json` record."""
+    data = data or {}
+    data_card = data.get("card") or {}
+    parts = data_card.get("parts", {})
+    tools = f" --tools {data_card['tools']}" if data_card.get("tools") else ""
+    return [
+        f"- Folder: `{data.get('path')}`; objects `{data_card.get('objects')}`, arrangement "
+        f"`{data_card.get('arrangement')}`, seed {data_card.get('seed')}; images {data_card.get('images')}.",
+        f"- Training objects ({len(parts.get('train', []))}): {', '.join(parts.get('train', []))}.",
+        f"- Recipe: `ssargsim data segmentation --objects {data_card.get('objects')}{tools} --arrangement "
+        f"{data_card.get('arrangement')} --n {data_card.get('n')} --seed {data_card.get('seed')} --out DIR` at "
+        f"commit {_commit(data_card.get('commit'))}.",
+    ]
+
+
+def _log_lines(log: list[dict]) -> list[str]:
+    """The validation table of a run's log."""
+    return ["| step | loss | validation mean IoU | recall@0.5 | minutes |", "|---:|---:|---:|---:|---:|",
+            *[f"| {e['step']} | {e.get('loss', float('nan')):.4f} | {e['val_mean_iou']:.3f} | "
+              f"{100 * e['val_recall_50']:.1f} % | {e.get('elapsed_s', float('nan')) / 60:.1f} |"
+              for e in log if e.get("val_mean_iou") is not None]]
+
+
+def _init_lines(start: dict) -> list[str]:
+    """The section on the weights a fine-tuned run started from (`init.json`), and theirs in turn."""
+    meta = start.get("metadata") or {}
+    lines = ["", "## Started from", "",
+             f"The run started from `{start.get('weights')}` (`{start.get('path')}` when it was trained): "
+             f"{start.get('step')} steps in {meta.get('elapsed_s', float('nan')) / 60:.1f} min, exported from "
+             f"`{meta.get('run')}` at commit {_commit(meta.get('exported_at_commit'))}. Its data:", "",
+             *_data_lines(meta.get("data")), "", "Its command lines:", "",
+             *[f"      {command}" for command in meta.get("commands", [])], "",
+             "Its validation, on its own data set's val part:", "", *_log_lines(meta.get("log", []))]
+    return lines + (_init_lines(meta["init"]) if meta.get("init") else [])
+
+
 def card(path: Path, measured: dict | None, results: Path) -> str:
     """The Markdown card of one segmentation weights file."""
     network = load_segmentation_network(path)
     meta, training = network.metadata, network.training
-    data = meta.get("data") or {}
-    data_card = data.get("card") or {}
-    parts = data_card.get("parts", {})
     lines = [
         f"# {DISPLAY_NAMES[network.kind]} — `{path.name}`", "",
         f"Written by `benchmarks/segmentation_cards.py` from the file's metadata and {results}.", "",
@@ -42,25 +76,16 @@ def card(path: Path, measured: dict | None, results: Path) -> str:
         f"- Configuration: `{network.config}`.",
         f"- Input: {network.input.upper()}, the centred window keeping {network.window_fraction:g} of the frame, "
         "resized to the detector's input (`ssargsim.perception.segmentation.inputs`); one class, object.",
-        "", "## Data", "",
-        f"- Folder: `{data.get('path')}`; objects `{data_card.get('objects')}`, arrangement "
-        f"`{data_card.get('arrangement')}`, seed {data_card.get('seed')}; images {data_card.get('images')}.",
-        f"- Training objects ({len(parts.get('train', []))}): {', '.join(parts.get('train', []))}.",
-        f"- Recipe: `ssargsim data segmentation --objects {data_card.get('objects')} --arrangement "
-        f"{data_card.get('arrangement')} --n {data_card.get('n')} --seed {data_card.get('seed')} --out DIR` at "
-        f"commit {_commit(data_card.get('commit'))}.",
+        "", "## Data", "", *_data_lines(meta.get("data")),
         "", "## Training", "",
         f"- {network.step} steps in {meta.get('elapsed_s', float('nan')) / 60:.1f} min of wall time on this "
         "machine's CPU.",
         f"- Configuration: `{json.dumps(training)}`.",
         "- Command lines (one per resumed piece):", "",
         *[f"      {command}" for command in meta.get("commands", [])], "",
-        "| step | loss | validation mean IoU | recall@0.5 | minutes |", "|---:|---:|---:|---:|---:|",
-        *[f"| {e['step']} | {e.get('loss', float('nan')):.4f} | {e['val_mean_iou']:.3f} | "
-          f"{100 * e['val_recall_50']:.1f} % | {e.get('elapsed_s', float('nan')) / 60:.1f} |"
-          for e in meta.get("log", []) if e.get("val_mean_iou") is not None],
-        "",
-        "Validation: the first `val_images` frames of the data set's val part (other scenes of the same pool).",
+        *_log_lines(meta.get("log", [])), "",
+        "Validation: `val_images` frames of the data set's val part (other scenes of the same pool), evenly spaced.",
+        *(_init_lines(meta["init"]) if meta.get("init") else []),
         "", "## Measured (`benchmarks/segmentation.py`)", "",
     ]
     if measured is None:

@@ -15,6 +15,7 @@ from segmentation_data import FRAME, frame, tiny_config, write_tiny_coco
 from ssargsim.cli import main
 from ssargsim.datasets.coco import CocoSegmentation
 from ssargsim.errors import ConfigError, InputError, MissingDataError
+from ssargsim.paths import REPO_ROOT
 from ssargsim.perception.segmentation import SSNetConfig
 from ssargsim.perception.segmentation import weights
 from ssargsim.perception import weights_file
@@ -63,6 +64,22 @@ def test_export_halves_the_file_and_the_loaded_networks_segment_alike(trained, t
     assert len(a) == len(b) > 0 and a.image_size == (FRAME[1], FRAME[0])
     np.testing.assert_allclose(a.scores, b.scores, atol=2e-3)
     assert np.diag(a.masks.iou(b.masks)).mean() > 0.95
+
+
+def test_a_fine_tuned_run_ships_the_provenance_of_the_weights_it_started_from(trained, tmp_path, monkeypatch):
+    data, run = trained
+    first = tmp_path / "first.pt"
+    assert main(["train", "export", str(run), "--out", str(first)]) == 0
+    train(data, tmp_path / "tuned", tiny_config(steps=2, init=str(first)), progress=False, command="tune")
+    shipped = tmp_path / "tuned.pt"
+    assert main(["train", "export", str(tmp_path / "tuned"), "--out", str(shipped)]) == 0
+    start = load_segmentation_network(shipped).metadata["init"]
+    assert start["weights"] == str(first) and start["step"] == 30
+    assert start["metadata"]["commands"] == ["ssargsim train ssnet --data data --out run"]
+    monkeypatch.syspath_prepend(str(REPO_ROOT / "benchmarks"))
+    from segmentation_cards import card
+    text = card(shipped, None, tmp_path / "none.json")
+    assert "## Started from" in text and "ssargsim train ssnet --data data --out run" in text and "      tune" in text
 
 
 def test_configs_come_back_from_their_dict_form():

@@ -144,6 +144,8 @@ def test_a_run_can_start_from_weights_of_the_same_network_and_keeps_its_own_sche
     train(data, tmp_path / "tuned", start, progress=False)
     state = torch.load(tmp_path / "tuned" / "last.pt", weights_only=False)
     assert state["step"] == 2 and state["config"]["init"] == start.init
+    origin = json.loads((tmp_path / "tuned" / "init.json").read_text())
+    assert origin["weights"] == start.init and origin["step"] == 2 and origin["config"]["steps"] == 2
     assert not _same(state["model"], _weights(tmp_path / "first" / "last.pt"))
     with pytest.raises(ConfigError, match="another network than this run's"):
         ssnet.build_model(tiny_config(input="rgbd", init=start.init))

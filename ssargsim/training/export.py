@@ -4,7 +4,8 @@ The run's kind is told by its checkpoint: a grasp network (`ssargsim train argne
 `ssargsim.perception.grasping.weights`) or a segmentation network (`ssargsim train ssnet`,
 `ssargsim.perception.segmentation.weights`). The file carries, as metadata, what a model card needs:
 the command lines of every piece of the run (`commands.txt`), its validation log (`log.jsonl`),
-its cumulative training time, and the data it learnt from with its data card (`data.json`).
+its cumulative training time, the data it learnt from with its data card (`data.json`) and, for
+a run started from other weights, their provenance (`init.json`).
 """
 
 from __future__ import annotations
@@ -51,4 +52,6 @@ def export_run(run: Path, out: Path) -> Path:
         "data": json.loads(data.read_text()) if data.is_file() else None,
         "exported_at_commit": git_commit(),
     }
+    if (start := run / "init.json").is_file():  # a fine-tuned run: where it started
+        metadata["init"] = json.loads(start.read_text())
     return export(checkpoint, out, metadata)

@@ -18,7 +18,8 @@ that many steps and the same command resumes (refused when the configuration or 
 frames per part changed). Also written: `config.json`, `commands.txt` (each piece's command
 line), `data.json` (the data folder, its frames per part and card) and `log.jsonl` (a line per
 validation: mean losses since the previous line, rate, seconds a step, and the mean IoU and
-recall@0.5 of `val_images` val frames in network-input px).
+recall@0.5 of `val_images` val frames in network-input px); with `init`, `init.json` (the
+starting weights' provenance, `init_record`).
 """
 
 from __future__ import annotations
@@ -141,6 +142,18 @@ def build_model(config: SegTrainConfig, initialise: bool = True) -> nn.Module:
     return model
 
 
+def init_record(config: SegTrainConfig) -> dict | None:
+    """Where a run with `config.init` starts from, for its export and model card: the file, its
+    step and training configuration, and its own metadata (commands, data, log, wall time, and its
+    own `init` if it was fine-tuned too). None without `init`."""
+    if not config.init:
+        return None
+    path = resolve_segmentation_weights(config.init)
+    state = read_network_file(path)
+    return {"weights": config.init, "path": str(path), "step": int(state.get("step", 0)),
+            "config": state.get("config"), "metadata": state.get("metadata") or {}}
+
+
 def _optimiser(model: nn.Module, config: SegTrainConfig) -> torch.optim.Optimizer:
     """AdamW; weight decay on weights of rank >= 2 only."""
     decay = [p for p in model.parameters() if p.requires_grad and p.ndim >= 2]
@@ -190,6 +203,8 @@ def train(data: Path, out: Path, config: SegTrainConfig = SegTrainConfig(), prog
     torch.manual_seed(config.seed)
     checkpoint = out / "last.pt"
     model = build_model(config, initialise=not checkpoint.exists())
+    if not checkpoint.exists() and (start := init_record(config)) is not None:
+        (out / "init.json").write_text(json.dumps(start, indent=1))
     optimiser = _optimiser(model, config)
     step, previous = 0, 0.0
     sums, count = dict.fromkeys(LOSSES, 0.0), 0
