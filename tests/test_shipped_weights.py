@@ -85,3 +85,16 @@ def test_the_uncovered_planners_add_only_the_fallback():
     verified = make_planner("ss-argnet-verified-4dof-uncovered")
     assert verified.dof == 4 and verified.config.verify is not None and verified.config.uncovered is not None
     assert replace(verified.config, uncovered=None) == make_planner("ss-argnet-verified-4dof").config
+
+
+@pytest.mark.skipif("argnet" not in PRESENT, reason="assets/weights/argnet.pt is not shipped")
+def test_the_oracle_mask_planners_are_their_cascades_on_ground_truth_masks():
+    from ssargsim.planning.observation import Privilege
+    from ssargsim.planning.registry import degrees_of_freedom, make_planner
+    from ssargsim.planning.ssargnet.planner import GroundTruthSegmenter
+
+    for name, cascade in (("ss-argnet-oracle-masks", "ss-argnet"), ("ss-argnet-plus-oracle-masks", "ss-argnet-plus")):
+        oracle = make_planner(name)
+        assert isinstance(oracle.segmenter, GroundTruthSegmenter) and oracle.privileges == {Privilege.GROUND_TRUTH}
+        assert oracle.config == make_planner(cascade).config
+        assert degrees_of_freedom(name) == degrees_of_freedom(cascade)

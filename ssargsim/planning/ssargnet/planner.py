@@ -29,6 +29,8 @@
                            over a taper for a target already failed on (`after_miss`): every
                            measured change at once
   ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
+  ss-argnet-plus-oracle-masks  `ss-argnet-plus` on ground-truth masks (privileged: its segmentation
+                           stage's ceiling)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -171,13 +173,21 @@ PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
 PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
 
 
-@register_planner("ss-argnet-oracle-masks")
-class OracleMasksPlanner(CascadePlanner):
-    """The cascade on ground-truth masks: the ceiling of its segmentation stage (privileged)."""
+def _oracle_masks(config: CascadeConfig) -> type[CascadePlanner]:
+    """A cascade planner class on ground-truth masks (privileged: the ceiling of the segmentation
+    stage) with `config` as its default configuration."""
 
-    privileges = frozenset({Privilege.GROUND_TRUTH})
+    class OracleMasks(CascadePlanner):
+        privileges = frozenset({Privilege.GROUND_TRUTH})
+        dof = 7 if config.pose.align_normal else 4
 
-    def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = CascadeConfig(),
-                 grasp_weights: str | Path = "argnet", network: "GraspNetwork | None" = None) -> None:
-        super().__init__(GroundTruthSegmenter(), context, config, grasp_weights, network)
+        def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
+                     grasp_weights: str | Path = "argnet", network: "GraspNetwork | None" = None) -> None:
+            super().__init__(GroundTruthSegmenter(), context, config, grasp_weights, network)
+
+    return OracleMasks
+
+
+OracleMasksPlanner = register_planner("ss-argnet-oracle-masks")(_oracle_masks(CascadeConfig()))
+PlusOracleMasksPlanner = register_planner("ss-argnet-plus-oracle-masks")(_oracle_masks(_PLUS))
 
