@@ -51,8 +51,10 @@ def _percent(value: float | None) -> str:
 
 
 def _display(model: dict) -> str:
-    """The table's name of a measured network: its kind, and its input when it takes depth."""
-    return DISPLAY_NAMES[model["kind"]] + (" (RGB-D)" if model["input"] == "rgbd" else "")
+    """The table's name of a measured network: its kind, its input when it takes depth, and its
+    weights file's stem (two networks of a kind stay apart)."""
+    return (DISPLAY_NAMES[model["kind"]] + (" (RGB-D)" if model["input"] == "rgbd" else "")
+            + f" `{Path(model['weights']).stem}`")
 
 
 def markdown(results: dict, threads: int) -> str:
