@@ -73,6 +73,8 @@ def test_the_verified_planner_is_the_cascade_with_the_check():
     assert make_planner("ss-argnet-verified-4dof").dof == 4
     rgbd = make_planner("ss-argnet-verified-4dof-rgbd")
     assert rgbd.dof == 4 and rgbd.config.verify is not None and rgbd.segmenter.network.input == "rgbd"
+    plus_rgbd = make_planner("ss-argnet-plus-rgbd")
+    assert plus_rgbd.config == make_planner("ss-argnet-plus").config and plus_rgbd.segmenter.network.input == "rgbd"
 
 
 @pytest.mark.skipif("argnet" not in PRESENT, reason="assets/weights/argnet.pt is not shipped")

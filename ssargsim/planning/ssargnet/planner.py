@@ -31,6 +31,7 @@
   ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
   ss-argnet-plus-oracle-masks  `ss-argnet-plus` on ground-truth masks (privileged: its segmentation
                            stage's ceiling)
+  ss-argnet-plus-rgbd      `ss-argnet-plus` on the RGB-D SS-Net's masks (`ssnet_rgbd` weights)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -171,6 +172,7 @@ _PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(
                workspace_margin=0.05)
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
 PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
+PlusRGBDPlanner = register_planner("ss-argnet-plus-rgbd")(_ss_argnet(_PLUS, segmentation="ssnet_rgbd"))
 
 
 def _oracle_masks(config: CascadeConfig) -> type[CascadePlanner]:
