@@ -2,7 +2,9 @@
 
 Batch 1, 1-channel 240x240 input, channels_last, eval mode under torch.inference_mode, the
 thread count fixed (2 by default); each model as built and with its batch norms folded into
-the convolutions (fold_batch_norm), all taking turns run by run. Prints parameters and the
+the convolutions (fold_batch_norm), and as built under bfloat16 CPU autocast
+(`ssargsim.perception.precision`; `--precision bfloat16` of the planners and evaluations), all
+taking turns run by run. Prints parameters and the
 median, 10th and 90th percentiles (ms) of --runs timed forward passes after --warmup untimed
 ones. Target: ARG-Net <= 25 ms. Run it on an idle machine: other processes on the same cores
 stall the thread team (a p90 far above the median shows it).
@@ -22,6 +24,7 @@ from timing import turns_ms
 from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
 from ssargsim.perception.grasping.inference import fold_batch_norm
 from ssargsim.perception.grasping.networks import build_network, count_parameters
+from ssargsim.perception.precision import inference
 
 MODELS = {
     "ARG-Net": ArgNetConfig(),
@@ -35,6 +38,11 @@ def latency_ms(models: dict[tuple[str, str], torch.nn.Module], image: torch.Tens
     """Wall-clock times (ms) of `runs` forward passes of each model after `warmup` untimed ones,
     the models taking turns (`timing.turns_ms`)."""
     return turns_ms({key: (lambda model=model: model(image)) for key, model in models.items()}, runs, warmup)
+
+
+def _bfloat16(model: torch.nn.Module, image: torch.Tensor) -> object:
+    with inference("bfloat16"):
+        return model(image)
 
 
 def main() -> None:
@@ -55,7 +63,10 @@ def main() -> None:
         models[name, "plain"] = model.to(memory_format=torch.channels_last)
         models[name, "folded"] = fold_batch_norm(model).to(memory_format=torch.channels_last)
     image = torch.rand(1, 1, args.size, args.size).mul_(2).sub_(1).to(memory_format=torch.channels_last)
-    for (name, variant), times in latency_ms(models, image, args.runs, args.warmup).items():
+    calls = {key: (lambda model=model: model(image)) for key, model in models.items()}
+    for name in MODELS:
+        calls[name, "bf16"] = lambda model=models[name, "plain"]: _bfloat16(model, image)
+    for (name, variant), times in turns_ms(calls, args.runs, args.warmup).items():
         parameters = count_parameters(models[name, "plain"])
         p10, median, p90 = np.percentile(times, (10, 50, 90))
         print(f"{name:12s} {parameters:11,d} {4 * parameters / 1e6:10.2f} {variant:>7s} {median:7.1f} {p10:7.1f} {p90:7.1f}")

@@ -2,7 +2,7 @@
 CPU latency at the deployed resolution, and mean IoU, recall@0.5, AP and AP50 on each test set.
 
     python benchmarks/segmentation.py --data DIR [--data DIR ...] [--ssnet ssnet] [--maskrcnn maskrcnn]
-        [--also ssnet_rgbd ...] [--threads 2] [--runs 20] [--warmup 3] [--max-images N] [--overlays 4] --out DIR
+        [--also ssnet_rgbd ...] [--threads 2] [--runs 20] [--warmup 3] [--max-images N] [--overlays 4] [--precision float32|bfloat16] --out DIR
 
 Weights: shipped names (ssnet, maskrcnn, ssnet_rgbd) or files of `ssargsim train ssnet` / `ssargsim
 train export`; `--also` adds further networks to the same run (keyed by the file's stem).
@@ -10,7 +10,8 @@ Latency: the first frame of the first data set, "frame" = the deployed path (the
 of the 1280x720 frame -> network input -> instances pasted back in frame px at the weights' score
 threshold, `SegmentationNetwork.segment`), "network" = the model alone on its input; median, 10th
 and 90th percentile (ms) of `turns_ms` (benchmarks/timing.py), the models taking
-turns, batch 1, --threads threads. Run it on an idle machine. Metrics: `evaluate_segmentation`
+turns, batch 1, --threads threads, every network at --precision (bfloat16: CPU autocast,
+`ssargsim.perception.precision`). Run it on an idle machine. Metrics: `evaluate_segmentation`
 on every part but train of each data set (per-image results and overlays under
 --out/<model>/<set>/). Writes --out/segmentation.md and segmentation.json. Paper (GraspNet-1Billion,
 validation accuracy = mean IoU): SS-Net 0.743, Mask R-CNN 0.718.
@@ -27,6 +28,7 @@ import numpy as np
 import torch
 
 from ssargsim.datasets.coco import CocoSegmentation
+from ssargsim.perception.precision import PRECISIONS
 from ssargsim.perception.segmentation import network_image
 from ssargsim.perception.segmentation.weights import (
     DISPLAY_NAMES, load_segmentation_network, resolve_segmentation_weights,
@@ -57,9 +59,9 @@ def _display(model: dict) -> str:
             + f" `{Path(model['weights']).stem}`")
 
 
-def markdown(results: dict, threads: int) -> str:
+def markdown(results: dict, threads: int, precision: str = "float32") -> str:
     """The two tables: the models (parameters, latency, paper) and the metrics per test set and arrangement."""
-    lines = [f"# SS-Net vs Mask R-CNN ({threads} CPU threads)", "",
+    lines = [f"# SS-Net vs Mask R-CNN ({threads} CPU threads, {precision})", "",
              "| model | weights | step | input | parameters | frame ms, median (p10-p90) | network ms | "
              "paper mean IoU |", "|---|---|---|---|---|---|---|---|"]
     for model in results.values():
@@ -94,13 +96,15 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--max-images", type=int, default=None, help="at most this many frames a part")
     parser.add_argument("--overlays", type=int, default=4)
+    parser.add_argument("--precision", choices=PRECISIONS, default="float32",
+                        help="inference precision of every network (bfloat16: CPU autocast)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     data = [Path(d) for d in args.data]
     for folder in data:
         evaluation_parts(folder)  # a bad --data fails before the models are loaded
     torch.set_num_threads(args.threads)
-    networks = {kind: load_segmentation_network(resolve_segmentation_weights(weights))
+    networks = {kind: load_segmentation_network(resolve_segmentation_weights(weights), args.precision)
                 for kind, weights in (("ssnet", args.ssnet), ("maskrcnn", args.maskrcnn))}
     for kind, network in networks.items():
         if network.kind != kind:
@@ -109,7 +113,7 @@ def main() -> None:
         path = resolve_segmentation_weights(weights)
         if path.stem in networks:
             parser.error(f"--also {weights}: {path.stem} is measured already")
-        networks[path.stem] = load_segmentation_network(path)
+        networks[path.stem] = load_segmentation_network(path, args.precision)
     sample = CocoSegmentation(data[0], evaluation_parts(data[0])[0])[0]
     runs = {}
     for key, network in networks.items():
@@ -132,11 +136,12 @@ def main() -> None:
                 overlays=args.overlays, max_images=args.max_images, threads=args.threads))
             results[key]["sets"][name] = {key: metrics[key] for key in METRICS} | {
                 "arrangement": metrics["arrangement"], "split": metrics["split"], "path": str(folder)}
-    table = markdown(results, args.threads)
+    table = markdown(results, args.threads, args.precision)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "segmentation.md").write_text(table)
     (args.out / "segmentation.json").write_text(json.dumps(
-        {"results": results, "paper_mean_iou": PAPER_MEAN_IOU, "threads": args.threads, "runs": args.runs,
+        {"results": results, "paper_mean_iou": PAPER_MEAN_IOU, "threads": args.threads, "precision": args.precision,
+         "runs": args.runs,
          "latency_frame": sample.image["file_name"], "provenance": provenance()}, indent=1))
     print(table)
     print(f"{args.out}/segmentation.md, segmentation.json")

@@ -82,6 +82,12 @@ def _executor_arguments(parser: argparse.ArgumentParser) -> None:
                         help="join the Ray cluster at ADDR (e.g. 10.0.0.1:6379); default: a local instance of --workers CPUs")
 
 
+def _precision_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--precision", choices=("float32", "bfloat16"), default="float32",
+                        help="network inference precision: float32, or bfloat16 CPU autocast (faster on CPUs "
+                             "with AVX-512 BF16 or AMX)")
+
+
 def _out_dir(text: str) -> Path:
     """An output folder: it may exist (as a folder) or be created under a writable folder."""
     path = Path(text)
@@ -235,7 +241,7 @@ def cmd_eval_argnet(args: argparse.Namespace) -> int:
 
     weights = resolve_weights(args.weights)
     find_samples(Path(args.data))  # a bad --data fails here, before the checkpoint is loaded
-    checkpoint = load_grasp_network(weights)
+    checkpoint = load_grasp_network(weights, args.precision)
     metrics = evaluate_folder(checkpoint, Path(args.data), Path(args.out),
                               EvalConfig(overlays=args.overlays, depth=args.depth, threads=args.threads,
                                          separate=args.separate))
@@ -253,7 +259,7 @@ def cmd_eval_ssnet(args: argparse.Namespace) -> int:
                            threads=args.threads)
     weights = resolve_segmentation_weights(args.weights)
     evaluation_parts(Path(args.data), config.parts)  # a bad --data fails here, before the weights are loaded
-    network = load_segmentation_network(weights)
+    network = load_segmentation_network(weights, args.precision)
     metrics = evaluate_segmentation(network, Path(args.data), Path(args.out), config)
     ap = "n/a" if metrics["ap"] is None else f"{metrics['ap']:.3f}"
     print(f"{network.kind} step {network.step} on {args.data} {metrics['data']['parts']}: mean IoU "
@@ -271,7 +277,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
     from ssargsim.training.segment import read_frame, segment_file
 
     read_frame(Path(args.rgb), args.depth and Path(args.depth), args.depth_scale)  # bad images fail before loading
-    network = load_segmentation_network(resolve_segmentation_weights(args.weights))
+    network = load_segmentation_network(resolve_segmentation_weights(args.weights), args.precision)
     torch.set_num_threads(args.threads)
     summary = segment_file(network, Path(args.rgb), Path(args.out), args.depth and Path(args.depth), args.depth_scale,
                            Window(*args.window) if args.window else None, args.score_threshold)
@@ -289,8 +295,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from ssargsim.planning.config import CascadeConfig, VerifyConfig
     from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
 
-    segmenter = load_segmentation_network(resolve_segmentation_weights(args.segmentation_weights))
-    network = load_grasp_network(resolve_weights(args.grasp_weights))
+    segmenter = load_segmentation_network(resolve_segmentation_weights(args.segmentation_weights), args.precision)
+    network = load_grasp_network(resolve_weights(args.grasp_weights), args.precision)
     torch.set_num_threads(args.threads)
     record = plan_frame(segmenter, network, Path(args.rgb), Path(args.depth), Path(args.intrinsics), args.out,
                         args.camera_pose and Path(args.camera_pose), args.table_height,
@@ -331,7 +337,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     planner_factory(args.planner)  # an unknown planner fails here, before --out is created
     summary = run_benchmark(
         scenarios, args.planner, args.out, rounds=args.rounds, seed=args.seed, workers=args.workers,
-        config=replace(HarnessConfig(), video=args.video), progress=not args.quiet,
+        config=replace(HarnessConfig(), video=args.video, precision=args.precision), progress=not args.quiet,
         executor=args.executor, ray_address=args.ray_address,
     )
     print(summary["table"])
@@ -342,10 +348,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """The paper's tables (ssargsim.bench.tables): Table III, Table IV, the collision ablation."""
     from ssargsim.bench import tables
+    from ssargsim.bench.config import HarnessConfig
     from ssargsim.planning.registry import planner_factory
 
     chosen = tables.profile(args.profile)
-    common = {"seed_offset": args.seed_offset, "workers": args.workers, "progress": not args.quiet,
+    common = {"config": HarnessConfig(precision=args.precision), "seed_offset": args.seed_offset, "workers": args.workers, "progress": not args.quiet,
               "scenario_file": args.scenarios, "executor": args.executor, "ray_address": args.ray_address}
     if args.bench_command == "table3":
         if args.planner and len(args.planner) != 1:
@@ -448,6 +455,7 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_arguments(p)
     p.add_argument("--friction-scale", type=_positive_float, default=None, help=friction_help)
     p.add_argument("--video", action="store_true", help="write an H.264 MP4 per round and key frames")
+    _precision_argument(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", type=_out_dir, required=True)
     p.set_defaults(func=cmd_run)
@@ -543,6 +551,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--separate", action="store_true",
                    help="apply Algorithm 1 with each sample's mask first (real Jacquard images; as the cascade does)")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
+    _precision_argument(q)
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_eval_argnet)
     q = eval_sub.add_parser("ssnet", help="mean IoU, recall@0.5 and COCO AP of a segmentation network")
@@ -554,6 +563,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--max-images", type=_int_at_least(1), default=None, help="at most this many frames a part")
     q.add_argument("--overlays", type=_int_at_least(0), default=12, help="overlay PNGs of the first N frames")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
+    _precision_argument(q)
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_eval_ssnet)
 
@@ -567,6 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the frame window (px) the network sees (default: the weights' rule)")
     p.add_argument("--score-threshold", type=float, default=None, help="keep scores >= this (default: the weights')")
     p.add_argument("--threads", type=_int_at_least(1), default=2)
+    _precision_argument(p)
     p.add_argument("--out", type=_out_dir, required=True)
     p.set_defaults(func=cmd_segment)
 
@@ -583,6 +594,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verify", action="store_true",
                    help="check the network's grasps against each target's feasible antipodal grasps (ss-argnet-verified)")
     p.add_argument("--threads", type=_int_at_least(1), default=2)
+    _precision_argument(p)
     p.add_argument("--out", type=_out_dir, required=True)
     p.set_defaults(func=cmd_plan)
 
@@ -604,6 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="shift every group's seed: 0 = the seeds the project was tuned on")
         q.add_argument("--workers", type=_int_at_least(1), default=1)
         _executor_arguments(q)
+        _precision_argument(q)
         if name == "table3":
             q.add_argument("--fail-below", type=_fraction, metavar="C_R",
                            help="exit with status 3 when the overall C_R (a fraction) is below this floor (CI)")

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from ssargsim.control.config import ExecutorConfig
 from ssargsim.errors import ConfigError
+from ssargsim.perception.precision import check_precision
 from ssargsim.sim.config import CellConfig, GenerationConfig, SettleConfig
 
 
@@ -21,12 +22,15 @@ class HarnessConfig:
     settle: SettleConfig = field(default_factory=SettleConfig)
     """After an executed attempt the objects still in play are stepped, without island sleeping,
     until at rest; a pile still moving at `max_time` is flagged (`settled` = False)."""
+    precision: str = "float32"
+    """Inference precision of the planners' networks (`PlannerContext.precision`): float32 or bfloat16."""
     video: bool = False
     video_size: tuple[int, int] = (480, 360)
     """Overview video frame (px); rendering on the CPU is nearly all of a video's cost."""
     video_fps: int = 10
 
     def __post_init__(self) -> None:
+        check_precision(self.precision)
         if self.max_candidates < 1:
             raise ConfigError(f"max_candidates must be >= 1, got {self.max_candidates}")
         if min(self.video_size) < 16 or self.video_fps < 1:

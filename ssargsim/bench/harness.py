@@ -62,7 +62,7 @@ def planner_context(config: HarnessConfig) -> PlannerContext:
     """The context planners are built with: the run's cell, camera and executor settings."""
     return PlannerContext(
         cell=config.cell, opening_margin=config.executor.width_margin,
-        pregrasp_distance=config.executor.pregrasp_distance,
+        pregrasp_distance=config.executor.pregrasp_distance, precision=config.precision,
     )
 
 
@@ -263,6 +263,13 @@ def _config_dict(config: HarnessConfig) -> dict:
     return json.loads(json.dumps(asdict(config), default=str))
 
 
+def _recorded_config(run_config: dict) -> dict:
+    """A run.json's `config`, with the harness settings added since it was written at their defaults
+    (a run recorded before a setting existed ran as its default)."""
+    harness = {**_config_dict(HarnessConfig()), **run_config.get("harness", {})}
+    return {**run_config, "harness": harness}
+
+
 def run_benchmark(
     scenarios: list[Scenario],
     planner_name: str,
@@ -311,7 +318,7 @@ def run_benchmark(
     commits = []
     if run_path.exists():
         previous = json.loads(run_path.read_text())
-        if previous.get("config") != run_config:
+        if _recorded_config(previous.get("config") or {}) != run_config:
             raise SsargsimError(
                 f"{folder.out} holds a run with a different configuration; resume it with the same "
                 "command, or choose another --out"

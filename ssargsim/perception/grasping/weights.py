@@ -20,6 +20,7 @@ from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
 from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.networks import build_network, count_parameters
+from ssargsim.perception.precision import as_float32, check_precision, inference
 from ssargsim.perception.weights_file import read_network_file, resolve_shipped, write_shipped
 
 _KINDS = {"argnet": ArgNetConfig, "grconvnet": GRConvNetConfig}
@@ -55,6 +56,11 @@ class GraspNetwork:
     """The side of the object view (m), for `view == "object"`."""
     metadata: dict = field(default_factory=dict)
     """What the exporter added (data, metrics, command)."""
+    precision: str = "float32"
+    """Inference precision (`ssargsim.perception.precision`): float32, or bfloat16 autocast."""
+
+    def __post_init__(self) -> None:
+        check_precision(self.precision)
 
     @property
     def name(self) -> str:
@@ -66,8 +72,9 @@ class GraspNetwork:
     def predict(self, images: torch.Tensor) -> GraspMaps:
         """The four maps of a batch of network inputs (B, C, size, size), in inference mode."""
         self.model.eval()
-        with torch.inference_mode():
-            return self.model(images.contiguous(memory_format=torch.channels_last))
+        with inference(self.precision):
+            maps = self.model(images.contiguous(memory_format=torch.channels_last))
+        return GraspMaps(*(as_float32(m) for m in maps))
 
     def maps(self, depth: np.ndarray) -> GraspMaps:
         """The maps (1, 1, size, size) of one single-target depth map (m, 0 = invalid)."""
@@ -83,8 +90,9 @@ def network_record(config: ArgNetConfig | GRConvNetConfig, size: int, depth: str
             "view": {"kind": view, "side_m": object_view_m if view == "object" else None}}
 
 
-def load_grasp_network(path: Path | str) -> GraspNetwork:
-    """The network of a weights file (a training checkpoint or an exported file)."""
+def load_grasp_network(path: Path | str, precision: str = "float32") -> GraspNetwork:
+    """The network of a weights file (a training checkpoint or an exported file), run at
+    `precision` (float32 or bfloat16)."""
     path = Path(path)
     state = read_network_file(path)
     try:
@@ -100,7 +108,7 @@ def load_grasp_network(path: Path | str) -> GraspNetwork:
     model = model.eval().to(memory_format=torch.channels_last)
     return GraspNetwork(model, config, size, depth, step, count_parameters(model), path,
                         dict(state.get("config") or {}), view["kind"], view.get("side_m"),
-                        dict(state.get("metadata") or {}))
+                        dict(state.get("metadata") or {}), precision)
 
 
 def export_grasp_network(checkpoint: Path | str, out: Path | str, metadata: dict | None = None) -> Path:

@@ -22,6 +22,7 @@ from torch import nn
 
 from ssargsim.errors import ConfigError, InputError
 from ssargsim.perception.grasping.networks import count_parameters
+from ssargsim.perception.precision import as_float32, check_precision, inference
 from ssargsim.perception.segmentation.config import MaskRCNNConfig, SSNetConfig
 from ssargsim.perception.segmentation.inputs import Window, network_image
 from ssargsim.perception.segmentation.meta_arch import build_maskrcnn, build_ssnet
@@ -88,6 +89,11 @@ class SegmentationNetwork:
     """The training run's configuration (SegTrainConfig fields), {} if the file does not say."""
     metadata: dict = field(default_factory=dict)
     """What the exporter added (data, log, commands)."""
+    precision: str = "float32"
+    """Inference precision (`ssargsim.perception.precision`): float32, or bfloat16 autocast."""
+
+    def __post_init__(self) -> None:
+        check_precision(self.precision)
 
     @property
     def kind(self) -> str:
@@ -113,8 +119,9 @@ class SegmentationNetwork:
         kept = heads.score_thresh
         heads.score_thresh = threshold
         try:
-            with torch.inference_mode():
-                return self.model([image])[0]
+            with inference(self.precision):
+                detections = self.model([image])[0]
+            return {key: as_float32(value) for key, value in detections.items()}
         finally:
             heads.score_thresh = kept
 
@@ -132,8 +139,9 @@ class SegmentationNetwork:
         return frame_instances(self.detect(image, threshold), window, (width, height), threshold)
 
 
-def load_segmentation_network(path: Path | str) -> SegmentationNetwork:
-    """The network of a weights file (a training checkpoint or an exported file), in eval mode."""
+def load_segmentation_network(path: Path | str, precision: str = "float32") -> SegmentationNetwork:
+    """The network of a weights file (a training checkpoint or an exported file), in eval mode, run
+    at `precision` (float32 or bfloat16)."""
     path = Path(path)
     state = read_network_file(path)
     kind = state["network"].get("kind")
@@ -153,7 +161,7 @@ def load_segmentation_network(path: Path | str) -> SegmentationNetwork:
         why = f"missing key {error}" if isinstance(error, KeyError) else f"{type(error).__name__}: {error}"
         raise InputError(f"{path} is not a segmentation-network file ({why.splitlines()[0]})") from None
     return SegmentationNetwork(model.eval(), config, fraction, step, count_parameters(model), path,
-                               dict(state.get("config") or {}), dict(state.get("metadata") or {}))
+                               dict(state.get("config") or {}), dict(state.get("metadata") or {}), precision)
 
 
 def export_segmentation_network(checkpoint: Path | str, out: Path | str, metadata: dict | None = None) -> Path:

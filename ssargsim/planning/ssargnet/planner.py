@@ -79,12 +79,12 @@ class GroundTruthSegmenter:
 class SSNetSegmenter:
     """A segmentation network's masks of an observation (SS-Net, or the Mask R-CNN rival with
     `weights="maskrcnn"`; RGB, plus the robust depth for an RGB-D network), the detections scoring
-    at least `score_threshold` (0–1)."""
+    at least `score_threshold` (0–1), run at `precision` (float32 or bfloat16)."""
 
-    def __init__(self, weights: str | Path = "ssnet", score_threshold: float = 0.5) -> None:
+    def __init__(self, weights: str | Path = "ssnet", score_threshold: float = 0.5, precision: str = "float32") -> None:
         from ssargsim.perception.segmentation.weights import load_segmentation_network, resolve_segmentation_weights
 
-        self.network = load_segmentation_network(resolve_segmentation_weights(str(weights)))
+        self.network = load_segmentation_network(resolve_segmentation_weights(str(weights)), precision)
         self.score_threshold = score_threshold
 
     def masks(self, observation: Observation) -> np.ndarray:
@@ -113,7 +113,7 @@ class CascadePlanner:
         self.context = context or PlannerContext()
         self.config = config
         self.segmenter = segmenter
-        self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)))
+        self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)), self.context.precision)
         self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
         self._misses: list[np.ndarray] = []
 
@@ -144,8 +144,9 @@ def _ss_argnet(config: CascadeConfig, segmentation: str = "ssnet", grasp: str = 
         def __init__(self, context: PlannerContext | None = None, config: CascadeConfig = config,
                      grasp_weights: str | Path = grasp, segmentation_weights: str | Path = segmentation,
                      network: "GraspNetwork | None" = None) -> None:
-            super().__init__(SSNetSegmenter(segmentation_weights, config.score_threshold), context, config,
-                             grasp_weights, network)
+            context = context or PlannerContext()
+            super().__init__(SSNetSegmenter(segmentation_weights, config.score_threshold, context.precision),
+                             context, config, grasp_weights, network)
 
     return SSARGNet
 
