@@ -200,7 +200,7 @@ def cmd_train_argnet(args: argparse.Namespace) -> int:
 
     config = TrainConfig(model=args.model, steps=args.steps, max_minutes=args.minutes, seed=args.seed,
                          depth=args.depth, batch_size=args.batch_size, positive_weight=args.positive_weight,
-                         validate_every=args.validate_every, threads=args.threads)
+                         validate_every=args.validate_every, threads=args.threads, precision=args.precision)
     entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet,
                   command=" ".join(["ssargsim", *sys.argv[1:]]))
     print(f"{args.out}: step {entry['step']}, validation accuracy {entry.get('val_accuracy', 'n/a')}; "
@@ -506,6 +506,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="weight of grasp pixels in the loss's means (1 = plain mean)")
     q.add_argument("--validate-every", type=_int_at_least(1), default=train_defaults.validate_every, help="steps")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
+    q.add_argument("--precision", choices=("float32", "bfloat16"), default="float32",
+                   help="bfloat16: each step's forward pass under CPU autocast (mixed precision; faster on CPUs "
+                        "with AMX or AVX-512 BF16); validation in float32")
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)

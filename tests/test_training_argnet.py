@@ -116,3 +116,22 @@ def test_resuming_from_a_checkpoint_gives_the_uninterrupted_weights(data, tmp_pa
     a = torch.load(tmp_path / "a" / "last.pt", weights_only=False)["model"]
     b = torch.load(resumed / "last.pt", weights_only=False)["model"]
     assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_bfloat16_steps_train_float32_weights_and_old_runs_resume(data, tmp_path):
+    small = dict(channels=8, size=96, batch_size=2, steps=2, checkpoint_every=2, validate_every=2, seed=4)
+    with pytest.raises(ConfigError, match="precision"):
+        TrainConfig(precision="float16")
+    mixed = train(data, tmp_path / "mixed", TrainConfig(**small, precision="bfloat16"), progress=False)
+    exact = train(data, tmp_path / "exact", TrainConfig(**small), progress=False)
+    assert mixed["step"] == exact["step"] == 2
+    a = torch.load(tmp_path / "mixed" / "last.pt", weights_only=False)
+    b = torch.load(tmp_path / "exact" / "last.pt", weights_only=False)
+    assert a["config"]["precision"] == "bfloat16" and all(v.dtype == b["model"][k].dtype for k, v in a["model"].items())
+    assert not all(torch.equal(v, b["model"][k]) for k, v in a["model"].items())  # the steps ran in bfloat16
+    recorded = json.loads((tmp_path / "exact" / "config.json").read_text())
+    del recorded["precision"]  # a run recorded before the field existed
+    (tmp_path / "exact" / "config.json").write_text(json.dumps(recorded))
+    assert train(data, tmp_path / "exact", TrainConfig(**small), progress=False)["step"] == 2
+    with pytest.raises(ConfigError, match=r"precision differ"):
+        train(data, tmp_path / "exact", TrainConfig(**small, precision="bfloat16"), progress=False)

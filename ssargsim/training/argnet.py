@@ -146,7 +146,9 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     config_path = out / "config.json"
     if config_path.exists():
         previous = json.loads(config_path.read_text())
-        differ = sorted(k for k, v in asdict(config).items() if k not in RESUMABLE_CHANGES and previous.get(k) != v)
+        defaults = asdict(TrainConfig())  # a run recorded before a field existed ran at its default
+        differ = sorted(k for k, v in asdict(config).items()
+                        if k not in RESUMABLE_CHANGES and previous.get(k, defaults[k]) != v)
         if differ:
             raise ConfigError(f"{out} holds a training run with another configuration ({', '.join(differ)} differ); "
                               "resume it with the same arguments or use another --out")
@@ -187,7 +189,9 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
         images, targets = zip(*(train_set[int(i)] for i in batch))
         x = torch.stack(images).contiguous(memory_format=torch.channels_last)
         y = GraspMaps(*torch.stack(targets).split(1, dim=1))
-        loss = grasp_loss(model(x), y, loss_config)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=config.precision == "bfloat16"):
+            prediction = model(x)
+        loss = grasp_loss(GraspMaps(*(m.float() for m in prediction)), y, loss_config)
         for group in optimiser.param_groups:
             group["lr"] = config.rate(step)
         optimiser.zero_grad()

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from ssargsim.errors import ConfigError
 from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
+from ssargsim.perception.precision import check_precision
 
 MODELS = ("argnet", "baseline", "grconvnet")
 RESUMABLE_CHANGES = ("max_minutes", "threads")
@@ -38,8 +39,13 @@ class TrainConfig:
     """Random flips and transposes (the 8 symmetries of the square) of image and rectangles."""
     seed: int = 0
     threads: int = 2
+    precision: str = "float32"
+    """`float32`, or `bfloat16`: the forward pass of each step under CPU autocast (mixed precision:
+    float32 weights, optimiser and loss; 2-3 times faster on a CPU with AMX or AVX-512 BF16).
+    Validation runs in float32."""
 
     def __post_init__(self) -> None:
+        check_precision(self.precision)
         if self.model not in MODELS:
             raise ConfigError(f"model {self.model!r}: use one of {MODELS}")
         if self.lr_schedule not in ("cosine", "constant"):
