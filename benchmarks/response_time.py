@@ -1,6 +1,6 @@
 """The cascade's response time (the paper's measure: captured frames to the 7-DoF grasp), stage by
-stage, on the first frame of seeded Table III scenes, for cascade planners, torch thread counts and
-cycle settings.
+stage, on the first frame of seeded Table III scenes, for cascade planners, torch thread counts,
+cycle settings and inference precisions (float32, bfloat16: `ssargsim.perception.precision`).
 
 Each scene is built and captured once; every variant plans on the same observations, taking turns
 scene by scene (so a busy spell of the machine hits them alike), `--repeats` times each. Prints
@@ -10,6 +10,7 @@ per worker, this measures what a cycle costs on the whole CPU.
 
     MUJOCO_GL=egl python benchmarks/response_time.py --rounds 2 --seed-offset 1 --out benchmarks/results/response_time
     MUJOCO_GL=egl python benchmarks/response_time.py --planner ss-argnet --planner ss-argnet-plus --max-grasps 3
+    MUJOCO_GL=egl python benchmarks/response_time.py --max-grasps 3 --precision float32 bfloat16
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from ssargsim import seeding
 from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.harness import make_observation, planner_context
 from ssargsim.bench.tables import TABLE3_GROUPS, groups, profile
+from ssargsim.perception.precision import PRECISIONS
 from ssargsim.planning.observation import Observation
 from ssargsim.planning.registry import planner_factory
 from ssargsim.planning.ssargnet.planner import CascadePlanner
@@ -59,41 +61,44 @@ def main() -> None:
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--planner", action="append", help="cascade planner(s) (repeatable; default ss-argnet)")
     parser.add_argument("--max-grasps", type=int, nargs="+", default=[8, 3])
+    parser.add_argument("--precision", nargs="+", choices=PRECISIONS, default=["float32"])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
     config = HarnessConfig()
     frames = observations(args.rounds, args.seed_offset, ObjectLibrary.load(), config)
-    planners: dict[tuple[str, int], CascadePlanner] = {}
+    planners: dict[tuple[str, str, int], CascadePlanner] = {}
     for name in args.planner or ["ss-argnet"]:
         factory = planner_factory(name)
         if not (isinstance(factory, type) and issubclass(factory, CascadePlanner)):
             parser.error(f"--planner {name}: not a cascade planner (its response is not staged)")
         base = factory(planner_context(config)).config
-        for m in args.max_grasps:
-            planners[(name, m)] = factory(planner_context(config), config=replace(base, max_grasps=m))
-    times: dict[tuple[str, int, int], list[dict[str, float]]] = {
-        (name, t, m): [] for name, m in planners for t in args.threads}
+        for precision in args.precision:
+            context = planner_context(replace(config, precision=precision))
+            for m in args.max_grasps:
+                planners[(name, precision, m)] = factory(context, config=replace(base, max_grasps=m))
+    times: dict[tuple[str, str, int, int], list[dict[str, float]]] = {
+        (name, precision, t, m): [] for name, precision, m in planners for t in args.threads}
     for threads in args.threads:
         torch.set_num_threads(threads)
         for turn in range(args.repeats + 1):  # the first turn warms up
             for _, observation in frames:
-                for (name, m), planner in planners.items():
+                for (name, precision, m), planner in planners.items():
                     grasps = planner.plan(observation)
                     if grasps and turn > 0:
-                        times[(name, threads, m)].append(grasps[0].info["timing"])
+                        times[(name, precision, threads, m)].append(grasps[0].info["timing"])
     rows = []
-    for (name, threads, m), timings in times.items():
-        row = {"planner": name, "threads": threads, "max_grasps": m, "cycles": len(timings)}
+    for (name, precision, threads, m), timings in times.items():
+        row = {"planner": name, "precision": precision, "threads": threads, "max_grasps": m, "cycles": len(timings)}
         for stage in STAGES:
             row[f"{stage}_median_s"] = float(np.median([t[stage] for t in timings]))
         row["response_p95_s"] = float(np.percentile([t["response"] for t in timings], 95))
         rows.append(row)
     header = (f"Response time of cascade planners (seconds), first frames of {len(frames)} Table III scenes (paper profile, "
               f"seed offset {args.seed_offset}, {args.rounds} rounds per group), {args.repeats} cycles each, "
-              f"torch {torch.__version__}.\n\n| planner | threads | max grasps | cycles | " + " | ".join(STAGES[:-1])
-              + " | response median | response p95 |\n" + "|---" * (len(STAGES) + 5) + "|\n")
-    lines = [f"| `{r['planner']}` | {r['threads']} | {r['max_grasps']} | {r['cycles']} | "
+              f"torch {torch.__version__}.\n\n| planner | precision | threads | max grasps | cycles | " + " | ".join(STAGES[:-1])
+              + " | response median | response p95 |\n" + "|---" * (len(STAGES) + 6) + "|\n")
+    lines = [f"| `{r['planner']}` | {r['precision']} | {r['threads']} | {r['max_grasps']} | {r['cycles']} | "
              + " | ".join(f"{r[f'{s}_median_s']:.3f}" for s in STAGES[:-1])
              + f" | {r['response_median_s']:.3f} | {r['response_p95_s']:.3f} |" for r in rows]
     report = header + "\n".join(lines) + "\n"
