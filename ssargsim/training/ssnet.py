@@ -129,29 +129,41 @@ def validate(model: nn.Module, frames: CocoFrames, indices: list[int], score_thr
 def build_model(config: SegTrainConfig, initialise: bool = True) -> nn.Module:
     """The run's network: randomly initialised (after torch.manual_seed), then loaded from
     `config.init` when it names weights and `initialise` (False: a checkpoint will overwrite it)."""
+    return _built(config, _start_state(config) if initialise else None)
+
+
+def _built(config: SegTrainConfig, start: dict | None) -> nn.Module:
+    """The run's network, randomly initialised, then loaded from `start` (a weights file's contents)."""
     network = config.network()
     model = build_ssnet(network) if config.model == "ssnet" else build_maskrcnn(network)
-    if config.init and initialise:
-        path = resolve_segmentation_weights(config.init)
-        state = read_network_file(path)
-        if state.get("network") != network_record(network, config.window_fraction, (1, 1))["network"]:
-            raise ConfigError(f"--init {config.init}: {path} holds another network than this run's "
-                              f"({state.get('network', {}).get('kind')}, input {state.get('input')}); give "
-                              "weights of the same --model and --input, trained with the same sizes")
-        model.load_state_dict(state["model"])
+    if start is not None:
+        model.load_state_dict(start["model"])
     return model
 
 
-def init_record(config: SegTrainConfig) -> dict | None:
-    """Where a run with `config.init` starts from, for its export and model card: the file, its
-    step and training configuration, and its own metadata (commands, data, log, wall time, and its
-    own `init` if it was fine-tuned too). None without `init`."""
+def _start_state(config: SegTrainConfig) -> dict | None:
+    """The contents of the `config.init` weights file, checked to hold this run's network; None without `init`."""
     if not config.init:
         return None
     path = resolve_segmentation_weights(config.init)
     state = read_network_file(path)
-    return {"weights": config.init, "path": str(path), "step": int(state.get("step", 0)),
-            "config": state.get("config"), "metadata": state.get("metadata") or {}}
+    if state.get("network") != network_record(config.network(), config.window_fraction, (1, 1))["network"]:
+        raise ConfigError(f"--init {config.init}: {path} holds another network than this run's "
+                          f"({state.get('network', {}).get('kind')}, input {state.get('input')}); give "
+                          "weights of the same --model and --input, trained with the same sizes")
+    return state | {"path": str(path)}
+
+
+def init_record(config: SegTrainConfig, start: dict | None = None) -> dict | None:
+    """Where a run with `config.init` starts from, for its export and model card: the file, its
+    step and training configuration, and its own metadata (commands, data, log, wall time, and its
+    own `init` if it was fine-tuned too). None without `init`. `start`: the file's contents, if
+    already read (`_start_state`)."""
+    start = start or _start_state(config)
+    if start is None:
+        return None
+    return {"weights": config.init, "path": start["path"], "step": int(start.get("step", 0)),
+            "config": start.get("config"), "metadata": start.get("metadata") or {}}
 
 
 def _optimiser(model: nn.Module, config: SegTrainConfig) -> torch.optim.Optimizer:
@@ -202,9 +214,10 @@ def train(data: Path, out: Path, config: SegTrainConfig = SegTrainConfig(), prog
     _prepare(data, out, config, {"train": len(train_set), "val": len(val_set)}, command)
     torch.manual_seed(config.seed)
     checkpoint = out / "last.pt"
-    model = build_model(config, initialise=not checkpoint.exists())
-    if not checkpoint.exists() and (start := init_record(config)) is not None:
-        (out / "init.json").write_text(json.dumps(start, indent=1))
+    start = None if checkpoint.exists() else _start_state(config)  # the --init file, read once
+    model = _built(config, start)
+    if start is not None:
+        (out / "init.json").write_text(json.dumps(init_record(config, start), indent=1))
     optimiser = _optimiser(model, config)
     step, previous = 0, 0.0
     sums, count = dict.fromkeys(LOSSES, 0.0), 0
