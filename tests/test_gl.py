@@ -32,3 +32,17 @@ def test_the_rendering_data_paths_do_not_import_torch():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "False"
+
+
+def test_a_benchmark_worker_loads_the_harness_without_torch():
+    """A pool worker unpickles the harness before its initializer sets OMP_NUM_THREADS; torch must
+    not start its thread team first (two workers of two threads each stall the networks 5x here).
+    Run in a fresh interpreter."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import ssargsim.bench.harness, ssargsim.planning.registry, ssargsim.cli; "
+            "print('torch' in sys.modules)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "False"

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable
@@ -177,7 +178,10 @@ def run_round(
 def _share_cores(workers: int) -> None:
     """A pool worker's thread budget: its share of the cores, set before torch is imported (a
     thread team per worker on all cores oversubscribes them and stalls the networks)."""
-    os.environ["OMP_NUM_THREADS"] = str(max(1, (os.cpu_count() or 1) // workers))
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    os.environ["OMP_NUM_THREADS"] = str(threads)
+    if "torch" in sys.modules:  # imported already (by a plug-in, say): its thread team is sized now
+        sys.modules["torch"].set_num_threads(threads)
 
 
 def _round_job(args: tuple) -> RoundResult:
