@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from ssargsim import seeding
 from ssargsim.errors import ScenarioError, SsargsimError
+from ssargsim.perception.precision import PRECISIONS
 from ssargsim.seeding import Stream
 
 if TYPE_CHECKING:
@@ -82,10 +83,9 @@ def _executor_arguments(parser: argparse.ArgumentParser) -> None:
                         help="join the Ray cluster at ADDR (e.g. 10.0.0.1:6379); default: a local instance of --workers CPUs")
 
 
-def _precision_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--precision", choices=("float32", "bfloat16"), default="float32",
-                        help="network inference precision: float32, or bfloat16 CPU autocast (faster on CPUs "
-                             "with AVX-512 BF16 or AMX)")
+def _precision_argument(parser: argparse.ArgumentParser, text: str = "network inference precision: float32, or "
+                        "bfloat16 CPU autocast (faster on CPUs with AVX-512 BF16 or AMX)") -> None:
+    parser.add_argument("--precision", choices=PRECISIONS, default="float32", help=text)
 
 
 def _out_dir(text: str) -> Path:
@@ -352,8 +352,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from ssargsim.planning.registry import planner_factory
 
     chosen = tables.profile(args.profile)
-    common = {"config": HarnessConfig(precision=args.precision), "seed_offset": args.seed_offset, "workers": args.workers, "progress": not args.quiet,
-              "scenario_file": args.scenarios, "executor": args.executor, "ray_address": args.ray_address}
+    common = {"config": HarnessConfig(precision=args.precision), "seed_offset": args.seed_offset,
+              "workers": args.workers, "progress": not args.quiet, "scenario_file": args.scenarios, "executor": args.executor, "ray_address": args.ray_address}
     if args.bench_command == "table3":
         if args.planner and len(args.planner) != 1:
             raise SsargsimError(f"table3 runs one planner; got {args.planner}")
@@ -506,9 +506,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="weight of grasp pixels in the loss's means (1 = plain mean)")
     q.add_argument("--validate-every", type=_int_at_least(1), default=train_defaults.validate_every, help="steps")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
-    q.add_argument("--precision", choices=("float32", "bfloat16"), default="float32",
-                   help="bfloat16: each step's forward pass under CPU autocast (mixed precision; faster on CPUs "
-                        "with AMX or AVX-512 BF16); validation in float32")
+    _precision_argument(q, "bfloat16: each step's forward pass under CPU autocast (mixed precision; faster on "
+                           "CPUs with AMX or AVX-512 BF16); validation in float32")
     q.add_argument("--seed", type=_int_at_least(0), default=0)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)

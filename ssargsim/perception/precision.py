@@ -29,13 +29,20 @@ def check_precision(precision: str) -> str:
     return precision
 
 
-@contextlib.contextmanager
-def inference(precision: str) -> Iterator[None]:
-    """Inference mode, under CPU autocast to bfloat16 when `precision` is `bfloat16`."""
+def autocast(precision: str) -> "torch.autocast":
+    """CPU autocast to bfloat16 when `precision` is `bfloat16`, a no-op for float32 (training and inference)."""
     import torch
 
     check_precision(precision)
-    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bfloat16"):
+    return torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bfloat16")
+
+
+@contextlib.contextmanager
+def inference(precision: str) -> Iterator[None]:
+    """Inference mode, under `autocast(precision)`."""
+    import torch
+
+    with torch.inference_mode(), autocast(precision):
         yield
 
 

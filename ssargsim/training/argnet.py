@@ -41,6 +41,7 @@ from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.losses import grasp_loss
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.metrics import correct_predictions, jacquard_accuracy
+from ssargsim.perception.precision import autocast
 from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.grasping.weights import network_record
 from ssargsim.perception.grasping.targets import rectangle_maps
@@ -189,7 +190,7 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
         images, targets = zip(*(train_set[int(i)] for i in batch))
         x = torch.stack(images).contiguous(memory_format=torch.channels_last)
         y = GraspMaps(*torch.stack(targets).split(1, dim=1))
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=config.precision == "bfloat16"):
+        with autocast(config.precision):
             prediction = model(x)
         loss = grasp_loss(GraspMaps(*(m.float() for m in prediction)), y, loss_config)
         for group in optimiser.param_groups:
