@@ -200,7 +200,8 @@ def cmd_train_argnet(args: argparse.Namespace) -> int:
 
     config = TrainConfig(model=args.model, steps=args.steps, max_minutes=args.minutes, seed=args.seed,
                          depth=args.depth, batch_size=args.batch_size, positive_weight=args.positive_weight,
-                         validate_every=args.validate_every, threads=args.threads, precision=args.precision)
+                         validate_every=args.validate_every, threads=args.threads, precision=args.precision,
+                         ema_decay=args.ema_decay)
     entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet,
                   command=" ".join(["ssargsim", *sys.argv[1:]]))
     print(f"{args.out}: step {entry['step']}, validation accuracy {entry.get('val_accuracy', 'n/a')}; "
@@ -506,6 +507,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="weight of grasp pixels in the loss's means (1 = plain mean)")
     q.add_argument("--validate-every", type=_int_at_least(1), default=train_defaults.validate_every, help="steps")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
+    q.add_argument("--ema-decay", type=float, default=train_defaults.ema_decay,
+                   help="validate and keep an exponential moving average of the weights with this decay per "
+                        "step, in [0, 1) (e.g. 0.998: about 500 steps); 0 = the last weights")
     _precision_argument(q, "bfloat16: each step's forward pass under CPU autocast (mixed precision; faster on "
                            "CPUs with AMX or AVX-512 BF16); validation in float32")
     q.add_argument("--seed", type=_int_at_least(0), default=0)

@@ -13,6 +13,12 @@ images under the current weights (`torch.optim.swa_utils.update_bn`). At high le
 running averages lag behind the weights: without this the Baseline's validation accuracy swung
 between 77 % and 2 % at one and the same weights. It changes no weight (a training-mode forward
 ignores the running averages), only what inference uses.
+
+Weight averaging (`TrainConfig.ema_decay` > 0): the network validated and kept is an exponential
+moving average of the weights (`torch.optim.swa_utils.AveragedModel`), its batch norms
+recalibrated the same way. The checkpoint's `model` is then the average, the weights inference
+loads, and `training` holds the raw weights and the count of averaged steps, so a resumed run
+goes on with both.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import torch
 from torch import nn
-from torch.optim.swa_utils import update_bn
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn, update_bn
 from tqdm import tqdm
 
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
@@ -161,12 +167,18 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     torch.manual_seed(config.seed)
     random.seed(config.seed)
     model = build_network(config.network()).to(memory_format=torch.channels_last)
+    average = (AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(config.ema_decay), use_buffers=True)
+               if config.ema_decay else None)
+    network = average.module if average is not None else model  # what validation and inference use
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
     loss_config = LossConfig(positive_weight=config.positive_weight)
     step, checkpoint, previous, finished_before = 0, out / "last.pt", 0.0, False
     if checkpoint.exists():
         state = torch.load(checkpoint, weights_only=False)
-        model.load_state_dict(state["model"])
+        network.load_state_dict(state["model"])
+        if average is not None:
+            model.load_state_dict(state["training"]["model"])
+            average.n_averaged.fill_(state["training"]["n_averaged"])
         optimiser.load_state_dict(state["optimiser"])
         step = state["step"]
         previous = float(state.get("elapsed_s", 0.0))
@@ -176,7 +188,9 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     loader_rng = np.random.default_rng([config.seed, step])
 
     def state() -> dict:
-        return {"model": model.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
+        raw = {} if average is None else {"training": {"model": model.state_dict(),
+                                                       "n_averaged": int(average.n_averaged)}}
+        return raw | {"model": network.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
                 "elapsed_s": previous + time.monotonic() - start,
                 "torch_rng": torch.get_rng_state(), "data_rng": train_set.rng, "config": asdict(config),
                 "parameters": count_parameters(model)} | record
@@ -198,12 +212,14 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
         optimiser.zero_grad()
         loss.total.backward()
         optimiser.step()
+        if average is not None:
+            average.update_parameters(model)
         step += 1
         bar.update(1)
         bar.set_postfix(loss=f"{loss.total.item():.4f}", val=entry.get("val_accuracy"))
         if step % config.validate_every == 0 or step == config.steps:
-            recalibrate_batch_norm(model, bn_set, config.batch_size, config.seed, step)
-            accuracy, _ = evaluate(model, val_set, decode)
+            recalibrate_batch_norm(network, bn_set, config.batch_size, config.seed, step)
+            accuracy, _ = evaluate(network, val_set, decode)
             entry = {"step": step, "loss": loss.total.item(), "val_accuracy": accuracy,
                      "elapsed_s": previous + time.monotonic() - start, "bn_recalibrated": True}
             with (out / "log.jsonl").open("a") as log:
@@ -213,8 +229,8 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
             loader_rng = np.random.default_rng([config.seed, step])
     bar.close()
     if entry.get("step") != step and not finished_before:  # validate where this piece stopped
-        recalibrate_batch_norm(model, bn_set, config.batch_size, config.seed, step)
-        accuracy, _ = evaluate(model, val_set, decode)
+        recalibrate_batch_norm(network, bn_set, config.batch_size, config.seed, step)
+        accuracy, _ = evaluate(network, val_set, decode)
         entry = {"step": step, "loss": None, "val_accuracy": accuracy, "elapsed_s": previous + time.monotonic() - start,
                  "bn_recalibrated": True}
         with (out / "log.jsonl").open("a") as log:

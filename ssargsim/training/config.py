@@ -43,6 +43,10 @@ class TrainConfig:
     """`float32`, or `bfloat16`: the forward pass of each step under CPU autocast (mixed precision:
     float32 weights, optimiser and loss; 2-3 times faster on a CPU with AMX or AVX-512 BF16).
     Validation runs in float32."""
+    ema_decay: float = 0.0
+    """0: the network is the last weights of the run. In (0, 1): it is an exponential moving average
+    of the weights over the steps (w_avg <- decay * w_avg + (1 - decay) * w after every step, about
+    1 / (1 - decay) steps long); validation and the exported file use the average."""
 
     def __post_init__(self) -> None:
         check_precision(self.precision)
@@ -58,6 +62,8 @@ class TrainConfig:
                 raise ConfigError(f"TrainConfig.{name} = {value!r}; it must be an integer >= 1")
         if self.size % 8:
             raise ConfigError(f"TrainConfig.size = {self.size}; it must be a multiple of 8")
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise ConfigError(f"TrainConfig.ema_decay = {self.ema_decay!r}; it must be in [0, 1) (0: no average)")
         if not (self.learning_rate > 0 and self.max_minutes > 0 and self.positive_weight > 0) or self.seed < 0:
             raise ConfigError(f"learning_rate, max_minutes and positive_weight must be > 0 and seed >= 0; got {self}")
 
