@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from interrupted_run import run_whole_and_resumed
 
 from ssargsim.datasets.jacquard import write_jacquard_sample
 from ssargsim.datasets.sample import GraspSample
@@ -12,6 +13,7 @@ from ssargsim.errors import ConfigError
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
 from ssargsim.perception.grasping.inputs import network_input
+from ssargsim.training import argnet
 from ssargsim.training.argnet import _symmetry, resized_grasps, train
 from ssargsim.training.config import TrainConfig
 
@@ -95,25 +97,9 @@ def test_the_cosine_rate_falls_from_the_rate_to_zero_over_the_steps():
 
 
 def test_resuming_from_a_checkpoint_gives_the_uninterrupted_weights(data, tmp_path, monkeypatch):
-    import shutil
-
-    from ssargsim.training import argnet
-
     config = TrainConfig(channels=8, size=96, batch_size=2, steps=4, checkpoint_every=2, validate_every=4, seed=3)
-    saved = argnet.save_atomic
-
-    def keep_step_two(state, path):
-        saved(state, path)
-        if state["step"] == 2:
-            shutil.copy(path, tmp_path / "step2.pt")
-
-    monkeypatch.setattr(argnet, "save_atomic", keep_step_two)
-    train(data, tmp_path / "a", config, progress=False)
-    resumed = tmp_path / "b"
-    resumed.mkdir()
-    shutil.copy(tmp_path / "step2.pt", resumed / "last.pt")  # as if killed right after step 2
-    train(data, resumed, config, progress=False)
-    a = torch.load(tmp_path / "a" / "last.pt", weights_only=False)["model"]
+    whole, resumed = run_whole_and_resumed(argnet, train, data, tmp_path, config, monkeypatch)
+    a = torch.load(whole / "last.pt", weights_only=False)["model"]
     b = torch.load(resumed / "last.pt", weights_only=False)["model"]
     assert all(torch.equal(a[k], b[k]) for k in a)
 
@@ -138,35 +124,20 @@ def test_bfloat16_steps_train_float32_weights_and_old_runs_resume(data, tmp_path
 
 
 def test_weight_averaging_keeps_the_average_and_resumes_with_it(data, tmp_path, monkeypatch):
-    import shutil
-
     from ssargsim.perception.grasping.weights import load_grasp_network
-    from ssargsim.training import argnet
 
     with pytest.raises(ConfigError, match="ema_decay"):
         TrainConfig(ema_decay=1.0)
     config = TrainConfig(channels=8, size=96, batch_size=2, steps=4, checkpoint_every=2, validate_every=4, seed=5,
                          ema_decay=0.5)
-    saved = argnet.save_atomic
-
-    def keep_step_two(state, path):
-        saved(state, path)
-        if state["step"] == 2:
-            shutil.copy(path, tmp_path / "step2.pt")
-
-    monkeypatch.setattr(argnet, "save_atomic", keep_step_two)
-    train(data, tmp_path / "a", config, progress=False)
-    state = torch.load(tmp_path / "a" / "last.pt", weights_only=False)
+    whole, resumed = run_whole_and_resumed(argnet, train, data, tmp_path, config, monkeypatch)
+    state = torch.load(whole / "last.pt", weights_only=False)
     average, raw = state["model"], state["training"]["model"]
     assert state["training"]["n_averaged"] == 4
     weights = [k for k in raw if raw[k].is_floating_point() and "running" not in k]
     assert not any(torch.equal(average[k], raw[k]) for k in weights)  # the average is not the last step
-    resumed = tmp_path / "b"
-    resumed.mkdir()
-    shutil.copy(tmp_path / "step2.pt", resumed / "last.pt")  # killed right after step 2
-    train(data, resumed, config, progress=False)
     b = torch.load(resumed / "last.pt", weights_only=False)
     assert all(torch.equal(average[k], b["model"][k]) for k in average)
     assert all(torch.equal(raw[k], b["training"]["model"][k]) for k in raw)
-    network = load_grasp_network(tmp_path / "a" / "last.pt")  # inference loads the average
+    network = load_grasp_network(whole / "last.pt")  # inference loads the average
     assert all(torch.equal(v, average[k]) for k, v in network.model.state_dict().items())

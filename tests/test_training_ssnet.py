@@ -3,13 +3,13 @@ steps, checkpoints, exact resume, time-limited pieces, the configuration and its
 
 import json
 import re
-import shutil
 
 import numpy as np
 import pytest
 import torch
 
 from cli_checks import cli_fails
+from interrupted_run import run_whole_and_resumed
 from segmentation_data import TINY_DETECTOR, tiny_config, write_tiny_coco
 from ssargsim.cli import build_parser
 from ssargsim.errors import ConfigError, InputError
@@ -103,22 +103,10 @@ def test_a_few_steps_reduce_the_loss_and_write_a_checkpoint(data, tmp_path, mode
 
 def test_resuming_from_a_checkpoint_gives_the_uninterrupted_weights(data, tmp_path, monkeypatch):
     config = tiny_config(steps=4, checkpoint_every=2, validate_every=2)
-    saved = ssnet.save_atomic
-
-    def keep_step_two(state, path):
-        saved(state, path)
-        if state["step"] == 2:
-            shutil.copy(path, tmp_path / "step2.pt")
-
-    monkeypatch.setattr(ssnet, "save_atomic", keep_step_two)
-    train(data, tmp_path / "a", config, progress=False)
-    resumed = tmp_path / "b"
-    resumed.mkdir()
-    shutil.copy(tmp_path / "step2.pt", resumed / "last.pt")  # as if killed right after step 2
-    train(data, resumed, config, progress=False)
-    assert _same(_weights(tmp_path / "a" / "last.pt"), _weights(resumed / "last.pt"))
+    whole, resumed = run_whole_and_resumed(ssnet, train, data, tmp_path, config, monkeypatch)
+    assert _same(_weights(whole / "last.pt"), _weights(resumed / "last.pt"))
     log = lambda run: [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines()]  # noqa: E731
-    assert log(resumed)[-1]["loss"] == pytest.approx(log(tmp_path / "a")[-1]["loss"])  # the loss sums resume too
+    assert log(resumed)[-1]["loss"] == pytest.approx(log(whole)[-1]["loss"])  # the loss sums resume too
 
 
 def test_a_piece_stops_at_its_time_limit_and_the_same_run_continues(data, tmp_path):
