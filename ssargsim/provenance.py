@@ -22,16 +22,24 @@ def git_commit() -> dict:
     return {"commit": commit, "dirty": dirty}
 
 
-def provenance() -> dict:
-    versions = {}
+def package_versions() -> dict[str, str | None]:
+    """Installed version of each package a result depends on (None: not installed). Physics (mujoco)
+    and decomposition (coacd) versions change settled poses, so data made under other versions may
+    differ in detail."""
+    versions: dict[str, str | None] = {}
     for name in _PACKAGES:
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = None
+    return versions
+
+
+def provenance() -> dict:
+    """Commit, package versions, Python and machine of this process."""
     return {
         "git": git_commit(),
-        "versions": versions,
+        "versions": package_versions(),
         "python": platform.python_version(),
         "machine": {"platform": platform.platform(), "processor": platform.machine()},
     }

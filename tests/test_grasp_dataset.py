@@ -31,6 +31,7 @@ def test_a_small_data_set_is_written_readable_and_resumes(tmp_path):
     with pytest.raises(SsargsimError, match="other arguments"):
         write_grasp_dataset(tmp_path, "similar", 3, seed=4, progress=False)
     assert json.loads((tmp_path / "dataset.json").read_text())["commit"]
+    assert json.loads((tmp_path / "dataset.json").read_text())["versions"]["mujoco"]  # physics changes settled poses
     # a card from before the view option resumes as the view it was made with, the workspace view
     old = json.loads((tmp_path / "dataset.json").read_text())
     del old["config"]["view"], old["config"]["object_view_m"]

@@ -11,7 +11,8 @@ Each scene gives up to `targets_per_scene` samples (`ssargsim.datasets.grasp_sce
 `<part>/<scene:06d><k>_<object>_{RGB.png, perfect_depth.tiff, stereo_depth.tiff, mask.png,
 grasps.txt}`. `scenes.jsonl` logs every finished scene (flushed and fsynced): a run resumes
 after the last logged scene, and a scene cut by a kill is redone (it is deterministic).
-`dataset.json` records the objects of each part, the seed, the config and the commit.
+`dataset.json` records the objects of each part, the seed, the config, the commit
+and the package versions.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from ssargsim import seeding
-from ssargsim.provenance import git_commit
+from ssargsim.provenance import git_commit, package_versions
 from ssargsim.datasets.grasp_scenes import GraspSceneConfig, scene_samples
 from ssargsim.datasets.jacquard import write_jacquard_sample
 from ssargsim.datasets.pool import load_objects, training_pool
@@ -119,7 +120,8 @@ def write_grasp_dataset(
     for line in log_path.read_text().splitlines():
         entry = json.loads(line)
         totals[entry["part"]] += entry["samples"]
-    card |= {"n": max(n, card.get("n", 0)), "samples": totals, "scenes": scene, "commit": git_commit()}
+    card |= {"n": max(n, card.get("n", 0)), "samples": totals, "scenes": scene, "commit": git_commit(),
+             "versions": package_versions()}
     card_path.write_text(json.dumps(card, indent=1))
     return card
 

@@ -17,8 +17,8 @@ Arrangement: adjacent, stacked (2-15 objects), or mixed (`stacked_probability` o
 stacked). `scenes.jsonl` logs every finished scene with its annotations (flushed and fsynced): a
 run resumes after the last logged scene, and a scene cut by a kill is redone (it is
 deterministic). The COCO files `annotations/<part>.json` are written from the log at the end of
-every run; `dataset.json` records the objects, seed, config and commit. Besides COCO's fields an
-image record holds `scene`, `arrangement`, `split` (the object set), `part`, `objects` (names by
+every run; `dataset.json` records the objects, seed, config, commit and package versions. Besides
+COCO's fields an image record holds `scene`, `arrangement`, `split` (the object set), `part`, `objects` (names by
 object id), `K` (pixels), `T_base_camera` (the jittered camera, metres, base frame) and `pile`
 (the settled `Scene`, whose geometry `build_cell` rebuilds exactly).
 """
@@ -40,7 +40,7 @@ from ssargsim.datasets.coco import annotations_path, instance_annotations, write
 from ssargsim.datasets.pool import load_objects, training_pool
 from ssargsim.errors import ConfigError, InputError, SceneGenerationError, SsargsimError
 from ssargsim.parallel import check_executor, ordered_map
-from ssargsim.provenance import git_commit
+from ssargsim.provenance import git_commit, package_versions
 from ssargsim.seeding import Stream
 from ssargsim.sim.appearance import AppearanceConfig, apply_appearance
 from ssargsim.sim.camera import CameraRig, Capture
@@ -243,6 +243,7 @@ def write_segmentation_dataset(
         write_coco(annotations_path(out, part), frames,
                    {"description": f"ssargsim simulated {arrangement} piles, {objects} objects, {part}", "seed": seed})
     card |= {"n": max(n, previous.get("n", 0)), "images": images, "scenes": scene,
-             "skipped_scenes": [e["scene"] for e in entries if e["image"] is None], "commit": git_commit()}
+             "skipped_scenes": [e["scene"] for e in entries if e["image"] is None], "commit": git_commit(),
+             "versions": package_versions()}
     atomic_write(card_path, json.dumps(card, indent=1).encode())
     return SegmentationDataRun(card, scene - first, time.perf_counter() - started)
