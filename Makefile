@@ -8,11 +8,11 @@ export PYTHONUNBUFFERED := 1
 
 .PHONY: demo test venv clean
 
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml constraints.txt
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.14.1 torchvision==0.29.1  # a pair whose operators load on this CPU
-	$(PY) -m pip install -q -e '.[test,ray]'  # ray: the Ray executor's tests
+	$(PY) -m pip install -q -e '.[test,ray]' -c constraints.txt  # ray: the Ray executor's tests; the physics of our results
 	touch $@
 
 venv: $(VENV)/.installed
