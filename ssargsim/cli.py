@@ -507,7 +507,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="weight of grasp pixels in the loss's means (1 = plain mean)")
     q.add_argument("--validate-every", type=_int_at_least(1), default=train_defaults.validate_every, help="steps")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
-    q.add_argument("--ema-decay", type=float, default=train_defaults.ema_decay,
+    q.add_argument("--ema-decay", type=_fraction, default=train_defaults.ema_decay,
                    help="validate and keep an exponential moving average of the weights with this decay per "
                         "step, in [0, 1) (e.g. 0.998: about 500 steps); 0 = the last weights")
     _precision_argument(q, "bfloat16: each step's forward pass under CPU autocast (mixed precision; faster on "

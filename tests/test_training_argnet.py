@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from cli_checks import cli_fails
 from interrupted_run import run_whole_and_resumed
 
 from ssargsim.datasets.jacquard import write_jacquard_sample
@@ -123,11 +124,13 @@ def test_bfloat16_steps_train_float32_weights_and_old_runs_resume(data, tmp_path
         train(data, tmp_path / "exact", TrainConfig(**small, precision="bfloat16"), progress=False)
 
 
-def test_weight_averaging_keeps_the_average_and_resumes_with_it(data, tmp_path, monkeypatch):
+def test_weight_averaging_keeps_the_average_and_resumes_with_it(data, tmp_path, monkeypatch, capsys):
     from ssargsim.perception.grasping.weights import load_grasp_network
 
     with pytest.raises(ConfigError, match="ema_decay"):
         TrainConfig(ema_decay=1.0)
+    line = cli_fails(["train", "argnet", "--data", str(data), "--ema-decay", "1", "--out", str(tmp_path / "x")], capsys)
+    assert "ema_decay" in line and not (tmp_path / "x").exists()  # refused before anything is written
     config = TrainConfig(channels=8, size=96, batch_size=2, steps=4, checkpoint_every=2, validate_every=4, seed=5,
                          ema_decay=0.5)
     whole, resumed = run_whole_and_resumed(argnet, train, data, tmp_path, config, monkeypatch)

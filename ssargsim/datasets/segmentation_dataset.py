@@ -18,9 +18,9 @@ stacked). `scenes.jsonl` logs every finished scene with its annotations (flushed
 run resumes after the last logged scene, and a scene cut by a kill is redone (it is
 deterministic). The COCO files `annotations/<part>.json` are written from the log at the end of
 every run; `dataset.json` records the objects, seed, config, commit and package versions. Besides
-COCO's fields an image record holds `scene`, `arrangement`, `split` (the object set), `part`, `objects` (names by
-object id), `K` (pixels), `T_base_camera` (the jittered camera, metres, base frame) and `pile`
-(the settled `Scene`, whose geometry `build_cell` rebuilds exactly).
+COCO's fields an image record holds `scene`, `arrangement`, `split` (the object set), `part`,
+`objects` (names by object id), `K` (pixels), `T_base_camera` (the jittered camera, metres, base
+frame) and `pile` (the settled `Scene`, whose geometry `build_cell` rebuilds exactly).
 """
 
 from __future__ import annotations
