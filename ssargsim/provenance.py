@@ -5,6 +5,7 @@ from __future__ import annotations
 import platform
 import subprocess
 from importlib import metadata
+from pathlib import Path
 
 from ssargsim.paths import REPO_ROOT
 
@@ -35,11 +36,21 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
+def cpu_model() -> str | None:
+    """The CPU's model name (Linux: /proc/cpuinfo), None where it cannot be read. Network outputs,
+    and so grasps, can differ in the last bits between CPU models (other vector kernels)."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return None
+    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), None)
+
+
 def provenance() -> dict:
     """Commit, package versions, Python and machine of this process."""
     return {
         "git": git_commit(),
         "versions": package_versions(),
         "python": platform.python_version(),
-        "machine": {"platform": platform.platform(), "processor": platform.machine()},
+        "machine": {"platform": platform.platform(), "processor": platform.machine(), "cpu": cpu_model()},
     }

@@ -295,3 +295,10 @@ def test_oracle_config_is_validated():
         OracleConfig(max_width=0.2)
     with pytest.raises(ConfigError, match="opening_margin"):
         PlannerContext(opening_margin=-0.01)
+
+
+def test_a_run_records_the_cpu_and_package_versions(reference):
+    out, _ = reference
+    recorded = json.loads((out / "run.json").read_text())
+    assert "cpu" in recorded["machine"]  # outputs of networks differ in the last bits between CPUs
+    assert recorded["versions"]["mujoco"]  # and settled poses between physics versions
