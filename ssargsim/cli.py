@@ -217,7 +217,8 @@ def cmd_train_ssnet(args: argparse.Namespace) -> int:
     given = {"model": args.model, "input": args.input, "steps": args.steps, "batch_size": args.batch_size,
              "max_minutes": args.minutes, "seed": args.seed, "threads": args.threads,
              "validate_every": args.validate_every, "checkpoint_every": args.checkpoint_every,
-             "val_images": args.val_images, "warmup_steps": args.warmup_steps, "init": args.init}
+             "val_images": args.val_images, "warmup_steps": args.warmup_steps, "init": args.init,
+             "precision": args.precision}
     config = SegTrainConfig(**{k: v for k, v in given.items() if v is not None})
     entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet,
                   command=" ".join(["ssargsim", *sys.argv[1:]]))
@@ -538,6 +539,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--init", default=None, metavar="WEIGHTS",
                    help="start from these weights (a shipped name: ssnet, ssnet_rgbd, maskrcnn, or a file of the same "
                         "--model and --input) instead of random ones; the run has its own schedule")
+    _precision_argument(q, "bfloat16: each step's forward pass and losses under CPU autocast (mixed precision; "
+                           "faster on CPUs with AMX or AVX-512 BF16); validation in float32")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
     q.set_defaults(func=cmd_train_ssnet)

@@ -141,6 +141,32 @@ def test_a_run_can_start_from_weights_of_the_same_network_and_keeps_its_own_sche
         ssnet.build_model(tiny_config(model="maskrcnn", init=start.init))
 
 
+def test_bfloat16_steps_learn_and_a_run_keeps_its_precision(data, tmp_path):
+    out = tmp_path / "bf16"
+    steps = 12
+    train(data, out, tiny_config(steps=steps, validate_every=steps // 3, checkpoint_every=steps // 3,
+                                 precision="bfloat16"), progress=False)
+    log = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+    assert log[-1]["loss"] < 0.8 * log[0]["loss"], [e["loss"] for e in log]
+    state = torch.load(out / "last.pt", weights_only=False)
+    assert state["config"]["precision"] == "bfloat16"
+    assert all(v.dtype == torch.float32 for v in state["model"].values() if v.is_floating_point())
+    with pytest.raises(ConfigError, match="another configuration .*precision"):
+        train(data, out, tiny_config(steps=steps, validate_every=steps // 3, checkpoint_every=steps // 3),
+              progress=False)
+
+
+def test_a_run_recorded_before_a_field_existed_resumes_at_its_default(data, tmp_path):
+    out = tmp_path / "old"
+    train(data, out, tiny_config(steps=2), progress=False)
+    recorded = json.loads((out / "config.json").read_text())
+    del recorded["precision"]  # as written before SegTrainConfig.precision existed
+    (out / "config.json").write_text(json.dumps(recorded))
+    assert train(data, out, tiny_config(steps=2), progress=False)["step"] == 2  # float32: the same run
+    with pytest.raises(ConfigError, match="another configuration .*precision"):
+        train(data, out, tiny_config(steps=2, precision="bfloat16"), progress=False)
+
+
 @pytest.mark.parametrize("changes, message", [
     ({"model": "unet"}, "SegTrainConfig.model = 'unet'"),
     ({"input": "depth"}, "SegTrainConfig.input = 'depth'"),
@@ -148,6 +174,7 @@ def test_a_run_can_start_from_weights_of_the_same_network_and_keeps_its_own_sche
     ({"max_minutes": 150.0}, "at most 120 min"),
     ({"window_fraction": 0.0}, "window_fraction"),
     ({"batch_size": 0}, "batch_size"),
+    ({"precision": "float16"}, "precision 'float16'"),
 ])
 def test_bad_training_configs_are_refused(changes, message):
     with pytest.raises(ConfigError, match=re.escape(message)):

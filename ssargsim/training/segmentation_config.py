@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass, field
 
 from ssargsim.errors import ConfigError
+from ssargsim.perception.precision import check_precision
 from ssargsim.perception.segmentation.config import (
     DetectorConfig, LossWeights, MaskRCNNConfig, ResNetConfig, SSNetConfig, SwinConfig,
 )
@@ -56,6 +57,10 @@ class SegTrainConfig:
     whose network is this run's (same model, input and sizes); "" starts from random weights. A
     fine-tuning run has its own schedule (warm-up, cosine) from step 0."""
     threads: int = 2
+    precision: str = "float32"
+    """`float32`, or `bfloat16`: the forward pass and losses of each step under CPU autocast (mixed
+    precision: float32 weights, gradients and optimiser; faster on a CPU with AMX or AVX-512 BF16).
+    Validation runs in float32. Part of what a run learns: a resumed piece keeps it."""
     swin: SwinConfig = field(default_factory=SwinConfig)
     """SS-Net's backbone (used when model = ssnet)."""
     resnet: ResNetConfig = field(default_factory=ResNetConfig)
@@ -64,6 +69,7 @@ class SegTrainConfig:
     loss: LossWeights = field(default_factory=LossWeights)
 
     def __post_init__(self) -> None:
+        check_precision(self.precision)
         if self.model not in MODELS:
             raise ConfigError(f"SegTrainConfig.model = {self.model!r}: use one of {MODELS}")
         if self.input not in INPUTS:

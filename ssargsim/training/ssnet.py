@@ -38,6 +38,7 @@ from tqdm import tqdm
 from ssargsim.datasets.coco import CocoSegmentation
 from ssargsim.errors import ConfigError, MissingDataError
 from ssargsim.perception.grasping.networks import count_parameters
+from ssargsim.perception.precision import autocast
 from ssargsim.perception.segmentation import Window, build_maskrcnn, build_ssnet, network_image, segmentation_loss
 from ssargsim.perception.segmentation.targets import network_targets
 from ssargsim.perception.segmentation.weights import network_record, resolve_segmentation_weights
@@ -185,7 +186,8 @@ def _prepare(data: Path, out: Path, config: SegTrainConfig, images: dict[str, in
     config_path, data_path = out / "config.json", out / "data.json"
     if config_path.exists():
         previous = json.loads(config_path.read_text())
-        differ = sorted(k for k, v in _run_fields(config).items() if previous.get(k) != v)
+        defaults = _run_fields(SegTrainConfig())  # a run recorded before a field existed ran at its default
+        differ = sorted(k for k, v in _run_fields(config).items() if previous.get(k, defaults.get(k)) != v)
         if differ:
             raise ConfigError(f"{out} holds a training run with another configuration ({', '.join(differ)} "
                               "differ); resume it with the same arguments or use another --out")
@@ -263,7 +265,9 @@ def train(data: Path, out: Path, config: SegTrainConfig = SegTrainConfig(), prog
         rngs = [np.random.default_rng([config.seed, step, item]) for item in range(config.batch_size)]
         images, targets = zip(*(train_set.item(index, rng if config.augment else None) for index, rng in
                                 zip(batch_indices(step, config.batch_size, len(train_set), config.seed), rngs)))
-        loss = segmentation_loss(model(list(images), list(targets)), config.loss)
+        with autocast(config.precision):
+            losses = model(list(images), list(targets))
+        loss = segmentation_loss({name: value.float() for name, value in losses.items()}, config.loss)
         if not torch.isfinite(loss.total):
             raise ConfigError(f"training diverged at step {step + 1} (loss {loss.total.item()}); the checkpoint in "
                               f"{checkpoint} is from before: train anew with a lower learning rate")
