@@ -10,7 +10,7 @@ from ssargsim.perception.structures import angle_difference
 from ssargsim.planning.config import CascadeConfig, VerifyConfig
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.ssargnet.cascade import plan_cascade
-from ssargsim.planning.ssargnet.verification import verify_peaks
+from ssargsim.planning.ssargnet.verification import lever_arms, verify_peaks
 
 PX_PER_M = 500.0  # 1 px = 2 mm: the 85 mm stroke is 42.5 px
 
@@ -101,7 +101,33 @@ def test_the_verified_cascade_marks_its_grasps_and_closes_to_the_feasible_openin
     assert checked[0].width < plain[0].width
 
 
+def test_the_lever_arm_is_the_centroid_offset_across_the_jaws():
+    mask = np.zeros((100, 100), bool)
+    mask[40:61, 40:61] = True  # centroid (col 50, row 50)
+    centers = np.array([[60.0, 50.0], [60.0, 50.0], [50.0, 53.0], [53.0, 54.0]])
+    angles = np.array([0.0, np.pi / 2, 0.0, np.pi / 4])
+    # closing along +col 10 px right of the centroid: on the axis (0); closing along +row: 10 px off it;
+    # 3 px below, closing along +col: 3; (3, 4) px off, closing at 45 degrees: |3 - 4| / sqrt(2)
+    np.testing.assert_allclose(lever_arms(centers, angles, mask), [0.0, 10.0, 3.0, 1.0 / np.sqrt(2)], atol=1e-12)
+
+
+def test_balanced_grasps_of_a_slender_target_come_before_better_ones_near_its_end():
+    mask, depth = _box(slice(47, 54), slice(10, 91))  # a 14 x 162 mm bar, centroid at col 50
+    end = _bump(50, 85)  # the network prefers the end, and its peak is there
+    peak = GraspPeaks(np.array([50.0]), np.array([74.0]), np.array([np.pi / 2]), np.array([20.0]), np.array([0.9]))
+    near_end = verify_peaks(peak, end, mask, depth, PX_PER_M, max_grasps=3)
+    assert near_end.verified.all() and near_end.peaks.cols[0] == 74  # within max_com_offset (25 px) of the centroid
+    balanced = verify_peaks(peak, end, mask, depth, PX_PER_M, max_grasps=3,
+                            config=VerifyConfig(balance_m=0.02))  # 10 px
+    assert balanced.verified.all() and len(balanced.peaks) == 3
+    assert np.all(np.abs(balanced.peaks.cols - 50) <= 10)  # three balanced grasps exist: they come first
+    assert balanced.peaks.cols[0] > 55  # of them, the one the network prefers: towards its end
+    assert all(angle_difference(a, np.pi / 2) < np.deg2rad(20) for a in balanced.peaks.angles)
+
+
 def test_verify_config_is_checked():
+    with pytest.raises(ConfigError, match="balance_m"):
+        VerifyConfig(balance_m=0.0)
     with pytest.raises(ConfigError, match="match_px"):
         VerifyConfig(match_px=0.0)
     with pytest.raises(ConfigError, match="relaxed"):

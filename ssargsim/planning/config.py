@@ -143,10 +143,17 @@ class VerifyConfig:
     tapering part (`parallel` = 0.5), which gives off-centre chords of a disc wider than the
     stroke (the 85.6 mm tuna can) but, taken at the first attempt, worse grasps of flat tools
     than the network's own peaks. None: no third pass."""
+    balance_m: float | None = None
+    """Feasible grasps whose centre lies within this distance (m) of the target's centroid across
+    the jaws (the lever arm of the target's weight about the closing axis, seen from above) come
+    before the others, each group ranked as below: a slender tool held near an end swings out of
+    the pads when lifted. None: no preference."""
 
     def __post_init__(self) -> None:
         if not (self.match_px > 0 and 0 < self.match_angle <= np.pi / 2 and self.min_distance >= 1):
             raise ConfigError(f"VerifyConfig: match_px > 0, match_angle in (0, pi/2], min_distance >= 1; got {self}")
+        if self.balance_m is not None and not self.balance_m > 0:
+            raise ConfigError(f"VerifyConfig.balance_m = {self.balance_m!r}; give a distance > 0 m or None")
         for name in ("relaxed", "after_miss"):
             if getattr(self, name) is not None and not isinstance(getattr(self, name), AntipodalConfig):
                 raise ConfigError(f"VerifyConfig.{name} = {getattr(self, name)!r}; give an AntipodalConfig or None")

@@ -28,6 +28,8 @@
                            first finds no grasp (`VerifyConfig.relaxed`), and a third with the pads
                            over a taper for a target already failed on (`after_miss`): every
                            measured change at once
+  ss-argnet-plus-balanced  `ss-argnet-plus` with the feasible grasps whose centre lies within 2 cm of the
+                           target's centroid across the jaws first (`VerifyConfig.balance_m`)
   ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
   ss-argnet-plus-oracle-masks  `ss-argnet-plus` on ground-truth masks (privileged: its segmentation
                            stage's ceiling)
@@ -172,6 +174,8 @@ _PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(
                pose=PoseConfig(align_normal=False, contact_slack=0.01), follow_target=True, follow_margin=0.055,
                workspace_margin=0.05)
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
+PlusBalancedPlanner = register_planner("ss-argnet-plus-balanced")(
+    _ss_argnet(replace(_PLUS, verify=replace(_PLUS.verify, balance_m=0.02))))
 PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
 PlusRGBDPlanner = register_planner("ss-argnet-plus-rgbd")(_ss_argnet(_PLUS, segmentation="ssnet_rgbd"))
 

@@ -12,6 +12,8 @@ episode, once more with the loosest (`after_miss`). Then, in this order:
   2. the feasible grasps the peaks did not find, ranked by the network's quality map at their
      centres, no two closer than `min_distance` px;
   3. only when the target has no feasible grasp at all: the network's own peaks, unverified.
+With `balance_m`, steps 1 and 2 run first on the balanced feasible grasps (centre within
+`balance_m` of the target's centroid across the jaws), then on the others.
 Only observed data is used (predicted mask, robust depth): the variant is not privileged.
 Pixels are view pixels, angles radians from +col towards +row.
 """
@@ -55,21 +57,15 @@ def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth
     chosen: list[tuple[float, float, float, float, float, bool]] = []  # row, col, angle, width, quality, verified
     if feasible is not None and len(feasible):
         cols, rows = feasible.centers[:, 0], feasible.centers[:, 1]
-        taken: list[int] = []
-        for row, col, angle in zip(peaks.rows, peaks.cols, peaks.angles):
-            near = (np.hypot(cols - col, rows - row) <= config.match_px) \
-                & (angle_difference(feasible.angles, angle) < config.match_angle)
-            if near.any():
-                k = int(np.flatnonzero(near)[np.argmin(np.hypot(cols[near] - col, rows[near] - row))])
-                if k not in taken:  # two peaks snapped to one grasp give it once
-                    taken.append(k)
         h, w = quality.shape
         at = quality[np.clip(np.round(rows).astype(int), 0, h - 1), np.clip(np.round(cols).astype(int), 0, w - 1)]
-        for k in np.argsort(-at, kind="stable"):
-            if len(taken) >= max_grasps:
-                break
-            if all(max(abs(cols[k] - cols[j]), abs(rows[k] - rows[j])) >= config.min_distance for j in taken):
-                taken.append(int(k))
+        groups = [np.ones(len(feasible), dtype=bool)]
+        if config.balance_m is not None:
+            balanced = lever_arms(feasible.centers, feasible.angles, mask) <= config.balance_m * px_per_m
+            groups = [balanced, ~balanced]
+        taken: list[int] = []
+        for group in groups:
+            _take(peaks, cols, rows, feasible.angles, at, group, taken, max_grasps, config)
         chosen = [(float(rows[k]), float(cols[k]), float(feasible.angles[k]), float(feasible.openings[k]),
                    float(at[k]), True) for k in taken]
     if not chosen:  # nothing feasible: the network's own peaks, unverified
@@ -80,6 +76,33 @@ def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth
     arrays = [np.asarray(c, dtype=np.float64) for c in columns[:5]]
     return VerifiedPeaks(GraspPeaks(*arrays), np.asarray(columns[5], dtype=bool))
 
+
+
+def lever_arms(centers: np.ndarray, angles: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(n,) distances (px) of the centroid of `mask` (H, W bool) from the closing axes of grasps
+    centred at `centers` (n, 2: col, row) closing along `angles` (n,): the offset across the jaws."""
+    rows, cols = np.nonzero(mask)
+    offset = np.array([cols.mean(), rows.mean()]) - np.asarray(centers, dtype=np.float64)
+    return np.abs(offset[:, 1] * np.cos(angles) - offset[:, 0] * np.sin(angles))
+
+
+def _take(peaks: GraspPeaks, cols: np.ndarray, rows: np.ndarray, angles: np.ndarray, at: np.ndarray,
+          group: np.ndarray, taken: list[int], max_grasps: int, config: VerifyConfig) -> None:
+    """Appends to `taken` the feasible grasps of `group` (bool over them) in the module's order:
+    those the peaks snap to, then the rest by quality `at`, up to `max_grasps` in all."""
+    for row, col, angle in zip(peaks.rows, peaks.cols, peaks.angles):
+        near = group & (np.hypot(cols - col, rows - row) <= config.match_px) \
+            & (angle_difference(angles, angle) < config.match_angle)
+        if near.any():
+            k = int(np.flatnonzero(near)[np.argmin(np.hypot(cols[near] - col, rows[near] - row))])
+            if k not in taken:  # two peaks snapped to one grasp give it once
+                taken.append(k)
+    for k in np.argsort(-at, kind="stable"):
+        if len(taken) >= max_grasps:
+            break
+        if group[k] and k not in taken and \
+                all(max(abs(cols[k] - cols[j]), abs(rows[k] - rows[j])) >= config.min_distance for j in taken):
+            taken.append(int(k))
 
 
 def verify_in_view(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth: np.ndarray, K: np.ndarray,
