@@ -397,6 +397,17 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Two run folders on the scenes they share: C_R of each and the paired difference (ssargsim.bench.compare)."""
+    from ssargsim.bench.compare import write_comparison
+
+    _, text = write_comparison(Path(args.a), Path(args.b), args.out)
+    print(text, end="")
+    if args.out is not None:
+        print(f"written {args.out}/compare.md and compare.json")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """A quick, visible benchmark: the quick Table III profile (every group, one round), with panels,
     a bar chart and episode videos, and the pictures of one stacked pile."""
@@ -641,6 +652,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="attempt cards shown per run and group; the rest are counted (default 24)")
     p.add_argument("--out", type=_out_dir, required=True, help="folder of index.html and media/")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("compare", help="two run folders on the scenes they share: C_R and the paired difference")
+    p.add_argument("a", metavar="RUN_A", help="a run folder (the --out of `ssargsim run`, or runs/<planner> of a bench)")
+    p.add_argument("b", metavar="RUN_B", help="the run A is set against (e.g. ss-argnet's on the same seeds)")
+    p.add_argument("--out", type=_out_dir, default=None, help="also write compare.md and compare.json here")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("demo", help="quick benchmark with pictures and video")
     p.add_argument("--planner", default="ss-argnet")
