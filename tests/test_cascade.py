@@ -10,7 +10,7 @@ from ssargsim.perception.grasping import ArgNetConfig, GraspMaps
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pose import Fingers
-from ssargsim.planning.ssargnet.cascade import Frame, frame_view, plan_cascade
+from ssargsim.planning.ssargnet.cascade import Frame, distinct_masks, frame_view, plan_cascade
 from ssargsim.planning.ssargnet.view import SquareView, following_view
 
 K = np.array([[500.0, 0.0, 100.0], [0.0, 500.0, 80.0], [0.0, 0.0, 1.0]])
@@ -203,6 +203,31 @@ def test_mask_index_counts_the_masks_given_not_those_kept() -> None:
     assert grasps[0].info["mask_index"] == 2  # the high box, third of the masks given
 
 
+def test_masks_lying_mostly_inside_earlier_ones_are_dropped() -> None:
+    masks = np.zeros((5, 20, 40), bool)
+    masks[0, 0:10, 0:10] = True  # 100 px
+    masks[1, 4:14, 0:10] = True  # 60 of its 100 px inside mask 0: dropped at 0.5
+    masks[2, 0:10, 6:16] = True  # 40 inside mask 0: kept
+    masks[3, 0:10, 12:22] = True  # 40 inside mask 2, none inside mask 0
+    masks[4, 10:20, 30:40] = True  # apart
+    assert distinct_masks(masks, np.arange(5), 0.5).tolist() == [0, 2, 3, 4]
+    assert distinct_masks(masks, np.arange(5), 0.3).tolist() == [0, 3, 4]  # 2 is 40 % inside 0; only kept masks cover
+    assert distinct_masks(masks, np.array([1, 0, 4]), 0.5).tolist() == [1, 4]  # the order decides: now 0 goes
+    assert distinct_masks(masks, np.arange(5), 0.5, stride=2).tolist() == [0, 2, 3, 4]
+
+
+def test_a_duplicate_of_a_better_mask_is_never_a_target_with_mask_overlap() -> None:
+    frame, masks = _frame()
+    fragment = np.zeros((1, *masks.shape[1:]), bool)
+    fragment[0, 56:80, 110:140] = True  # half the high box, and 4 rows of it its mask missed: 83 % inside
+    frame.depth[56:60, 110:140] = 0.42
+    given = np.concatenate([masks, fragment])
+    plain = plan_cascade(frame, given, _network(), CascadeConfig(max_grasps=12))
+    distinct = plan_cascade(frame, given, _network(), CascadeConfig(max_grasps=12, mask_overlap=0.5))
+    assert 2 in {g.info["mask_index"] for g in plain}
+    assert {g.info["mask_index"] for g in distinct} == {0, 1} and distinct[0].info["mask_index"] == 1
+
+
 def test_a_target_pushed_out_of_the_view_is_followed_only_when_asked() -> None:
     frame, masks = _frame()
     left = Frame(frame.rgb, frame.depth, K, T_BASE_CAMERA, view=SquareView(0, 0, 100, 64))
@@ -249,3 +274,5 @@ def test_cascade_config_margins_are_checked() -> None:
         CascadeConfig(follow_margin=-0.01)
     with pytest.raises(ConfigError, match="workspace_margin"):
         CascadeConfig(workspace_margin=-0.01)
+    with pytest.raises(ConfigError, match="mask_overlap"):
+        CascadeConfig(mask_overlap=1.0)

@@ -240,6 +240,11 @@ class CascadeConfig:
     """How near (m) a failed grasp's surface point lies to a target's points to count as its failure."""
     min_mask_pixels: int = 150
     """Masks with fewer valid-depth pixels are dropped (frame pixels)."""
+    mask_overlap: float | None = None
+    """A mask of which more than this fraction lies inside masks before it in the segmenter's
+    order (SS-Net's: best score first) is dropped: duplicates and fragments of one object, which
+    the strategy would otherwise take as targets of their own (a variant, not the paper's).
+    None: every mask, as the paper."""
     height_stride: int = 2
     """Pixel stride of the point cloud that measures the objects' heights."""
     score_threshold: float = 0.2
@@ -264,6 +269,8 @@ class CascadeConfig:
         if self.workspace_margin is not None and not (
                 isinstance(self.workspace_margin, (int, float)) and self.workspace_margin >= 0.0):
             raise ConfigError(f"CascadeConfig.workspace_margin = {self.workspace_margin!r}; give metres >= 0 or None")
+        if self.mask_overlap is not None and not 0.0 < self.mask_overlap < 1.0:
+            raise ConfigError(f"CascadeConfig.mask_overlap = {self.mask_overlap!r}; give a fraction in (0, 1) or None")
         for name in ("max_targets", "max_grasps", "min_mask_pixels", "height_stride"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

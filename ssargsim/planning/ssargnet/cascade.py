@@ -15,6 +15,7 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
      closing to the predicted width (or the full stroke with `fixed_width`);
   6. with `uncovered` (a variant), a frame whose masks gave no grasp is planned again on the
      above-table regions no mask covers (`ssargsim.planning.ssargnet.uncovered`).
+With `mask_overlap` (a variant), masks lying mostly inside masks before them are dropped first.
 With the strategy the grasps come target by target in height order; without it, all targets'
 grasps sorted by quality (the global maximum first: the paper's ablation). Every grasp carries
 `info["timing"]`: the seconds of each stage of the cycle and `response`, their sum (the paper's
@@ -76,6 +77,20 @@ def frame_view(frame: Frame, size: int) -> SquareView:
     return SquareView((w - side) // 2, (h - side) // 2, side, size)
 
 
+def distinct_masks(masks: np.ndarray, candidates: np.ndarray, max_overlap: float, stride: int = 1) -> np.ndarray:
+    """The `candidates` (indices into masks (K, H, W) bool, in order) whose pixels lie inside the
+    kept masks before them for at most `max_overlap` of their area (counted every `stride` px)."""
+    grid = masks[:, ::stride, ::stride]
+    covered = np.zeros(grid.shape[1:], dtype=bool)
+    kept = []
+    for k in candidates:
+        area = int(grid[k].sum())
+        if area and (grid[k] & covered).sum() <= max_overlap * area:
+            kept.append(int(k))
+            covered |= grid[k]
+    return np.asarray(kept, dtype=np.int64)
+
+
 def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
                  fingers: Fingers | None = None, segmentation_s: float = 0.0,
                  misses: Sequence[np.ndarray] = ()) -> list[Grasp]:
@@ -112,6 +127,8 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
     each stage's seconds added to `timing`."""
     start = time.perf_counter()
     kept = np.flatnonzero([(m & (frame.depth > 0)).sum() >= config.min_mask_pixels for m in masks])
+    if config.mask_overlap is not None:
+        kept = distinct_masks(masks, kept, config.mask_overlap, config.height_stride)
     masks = masks[kept]
     labels = np.zeros(frame.depth.shape, dtype=np.int32)
     for k, mask in enumerate(masks, start=1):
