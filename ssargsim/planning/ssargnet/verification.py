@@ -77,7 +77,6 @@ def verify_peaks(peaks: GraspPeaks, quality: np.ndarray, mask: np.ndarray, depth
     return VerifiedPeaks(GraspPeaks(*arrays), np.asarray(columns[5], dtype=bool))
 
 
-
 def lever_arms(centers: np.ndarray, angles: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """(n,) distances (px) of the centroid of `mask` (H, W bool) from the closing axes of grasps
     centred at `centers` (n, 2: col, row) closing along `angles` (n,): the offset across the jaws."""
