@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from ssargsim.bench.config import HarnessConfig
+from ssargsim.bench.episode import height_ranks
 from ssargsim.bench.harness import Rollouts, RunFolder, make_observation, resolve_target, run_benchmark, run_round
 from ssargsim.control.config import ExecutorConfig
 from ssargsim.control.executor import Executor
@@ -270,6 +271,32 @@ def test_oracle_targets_the_highest_object_and_fits_the_stroke(stacked_cell):
             tops[k] = np.percentile(pts[:, 2], 95)
     assert tops[best.target] >= max(tops.values()) - 0.01
     assert resolve_target(replace(best, target=None), capture, ids) == best.target
+
+
+def test_height_ranks_order_the_visible_objects_by_their_true_top(stacked_cell):
+    scene, cell, capture = stacked_cell
+    ids = {o.id for o in scene.objects}
+    ranks = height_ranks(capture, ids, stride=1)
+    assert sorted(ranks.values()) == list(range(len(ranks))) and set(ranks) <= ids
+    from ssargsim.geometry import backproject, transform_points
+
+    tops = {}
+    for k in ranks:
+        rows, cols = np.nonzero(capture.segmentation == k)
+        points = transform_points(capture.T_base_camera,
+                                  backproject(np.stack([cols, rows], 1), capture.depth_true[rows, cols], capture.K))
+        tops[k] = np.percentile(points[:, 2], 95)
+    assert sorted(ranks, key=ranks.get) == sorted(tops, key=lambda k: -tops[k])
+    assert height_ranks(capture, set()) == {}
+
+
+def test_attempts_record_the_targets_height_rank_and_load(reference):
+    out, summary = reference
+    executed = [a for a in RunFolder(out).attempts() if a.executed]
+    assert executed and all(a.target_height_rank is not None for a in executed if a.target is not None)
+    assert all(set(a.target_load) <= set(range(1, 6)) - {a.target} for a in executed)
+    assert summary["ranked_attempts"] == sum(a.target_height_rank is not None for a in executed)
+    assert 0.0 <= summary["highest_target_fraction"] <= 1.0
 
 
 def test_a_rollout_leaves_the_cell_unchanged_and_predicts_the_attempt(stacked_cell):

@@ -15,6 +15,7 @@ from ssargsim.bench.metrics import (
     markdown_table,
     summarize,
     summarize_by_scenario,
+    target_choice,
     wilson_interval,
 )
 from ssargsim.bench.records import AttemptRecord, RoundRecord
@@ -276,3 +277,25 @@ def test_response_times_come_from_the_planners_stage_times() -> None:
     assert summarize(clocked, rounds)["cycle_time_median_s"] == pytest.approx(float(np.median(cycles)))
     untimed = summarize(attempts, rounds)
     assert untimed["response_time_median_s"] is None and untimed["response_stage_share"] == {}
+
+
+def test_target_choice_counts_the_highest_lower_and_loaded_targets() -> None:
+    records = [attempt("s", 0, 0, Outcome.SUCCESS, target_height_rank=0),
+               attempt("s", 0, 1, Outcome.MISSED, target_height_rank=2, target_load=(3,)),
+               attempt("s", 0, 2, Outcome.SUCCESS, target_height_rank=1, target_load=(2, 4)),
+               attempt("s", 0, 3, Outcome.SUCCESS)]  # no rank: recorded before the field, or hidden
+    choice = target_choice(records)
+    assert choice["ranked_attempts"] == 3
+    assert choice["highest_target_fraction"] == pytest.approx(1 / 3)
+    assert choice["loaded_target_fraction"] == pytest.approx(2 / 3)
+    assert choice["success_rate_highest_target"] == 1.0
+    assert choice["success_rate_lower_target"] == 0.5 and choice["success_rate_loaded_target"] == 0.5
+    assert target_choice(records[3:])["highest_target_fraction"] is None
+
+
+def test_records_written_before_the_target_fields_still_load() -> None:
+    data = json.loads(attempt("s", 0, 0, Outcome.SUCCESS, target_load=(2, 3)).to_json())
+    assert AttemptRecord.from_json(json.dumps(data)).target_load == (2, 3)
+    del data["target_height_rank"], data["target_load"]
+    old = AttemptRecord.from_json(json.dumps(data))
+    assert old.target_height_rank is None and old.target_load == ()

@@ -23,11 +23,13 @@ from ssargsim.control.executor import ExecutionResult, Executor
 from ssargsim.geometry import transform_points
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
+from ssargsim.planning.pointcloud import depth_to_points
+from ssargsim.planning.strategy import object_heights
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import CameraRig, Capture
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import Scenario
-from ssargsim.sim.scenes import build_cell, generate_scene
+from ssargsim.sim.scenes import build_cell, contact_graph, generate_scene
 from ssargsim.sim.settle import settle
 
 
@@ -49,6 +51,18 @@ def resolve_target(grasp: Grasp, capture: Capture, remaining: Iterable[int], win
     ids, counts = np.unique(patch, return_counts=True)
     keep = [(int(c), int(i)) for i, c in zip(ids, counts) if int(i) in remaining]
     return max(keep)[1] if keep else None
+
+
+def height_ranks(capture: Capture, remaining: Iterable[int], stride: int = 2) -> dict[int, int]:
+    """Ground truth: each visible remaining object's place by height (0 = the highest), from the
+    noise-free depth and the segmentation, heights as the collision-free strategy measures them
+    (`strategy.object_heights`, base frame, m). Objects with no visible pixel are left out."""
+    labels = capture.segmentation[::stride, ::stride]
+    points = depth_to_points(capture.depth_true, capture.K, capture.T_base_camera, stride,
+                             where=np.isin(capture.segmentation, list(remaining)))
+    heights = object_heights(points, labels, remaining)
+    order = sorted(heights, key=lambda k: -heights[k])
+    return {object_id: rank for rank, object_id in enumerate(order)}
 
 
 class ClearingEpisode:
@@ -131,6 +145,9 @@ class ClearingEpisode:
         tried = skipped = 0
         execution_time = ik_time = 0.0
         callback = self.recorder.frame_callback(index) if self.recorder else None
+        in_play = set(self.remaining)
+        ranks = height_ranks(capture, in_play)
+        _, below, _ = contact_graph(cell)
         for grasp in grasps[: config.max_candidates]:
             tried += 1
             target = resolve_target(grasp, capture, self.remaining)
@@ -163,6 +180,8 @@ class ClearingEpisode:
         record = AttemptRecord(
             scenario=self.scenario.name, round=self.round_index, seed=self.seed, attempt=index, outcome=outcome,
             target=target if executed else None, target_name=self.names.get(target) if executed else None,
+            target_height_rank=ranks.get(target) if executed else None,
+            target_load=tuple(sorted(k for k in in_play if target in below[k])) if executed else (),
             grasp=grasp.to_dict() if grasp is not None else None,
             candidates=len(grasps), candidates_tried=tried, candidates_skipped=skipped,
             error=result.error if result is not None else None,

@@ -145,6 +145,7 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "collisions_per_attempt": _mean([a.collisions for a in executed]),
         "collision_attempt_fraction": _mean([float(a.collisions > 0) for a in executed]),
         "mean_disturbance_m": _mean(disturbances),
+        **target_choice(executed),
         "mean_planning_time_s": _mean(planning),
         "median_planning_time_s": float(np.median(planning)) if planning else None,
         "mean_execution_time_s": _mean([a.execution_time_s for a in executed]),
@@ -153,6 +154,29 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "cycle_time_median_s": _percentile([a.capture_time_s + a.planning_time_s + a.execution_time_s for a in executed], 50),
         "response_stage_share": {stage: _ratio(sum(a.response_timing_s.get(stage, 0.0) for a in timed), sum(response))
                                  for stage in sorted({k for a in timed for k in a.response_timing_s} - {"response"})},
+    }
+
+
+def target_choice(executed: Sequence[AttemptRecord]) -> dict[str, float | int | None]:
+    """Which objects the executed attempts went for, from the ground truth the harness records
+    (`target_height_rank`, `target_load`; runs written before it have neither, and get None): the
+    share aimed at the highest object and at an object carrying another, and the success rate of
+    each kind. The collision-free strategy is meant to raise the first and lower the second."""
+    ranked = [a for a in executed if a.target_height_rank is not None]
+    highest = [a for a in ranked if a.target_height_rank == 0]
+    lower = [a for a in ranked if a.target_height_rank > 0]
+    loaded = [a for a in ranked if a.target_load]
+
+    def success(records: Sequence[AttemptRecord]) -> float | None:
+        return _mean([float(a.outcome is Outcome.SUCCESS) for a in records])
+
+    return {
+        "ranked_attempts": len(ranked),
+        "highest_target_fraction": _ratio(len(highest), len(ranked)),
+        "loaded_target_fraction": _ratio(len(loaded), len(ranked)),
+        "success_rate_highest_target": success(highest),
+        "success_rate_lower_target": success(lower),
+        "success_rate_loaded_target": success(loaded),
     }
 
 

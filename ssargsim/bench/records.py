@@ -72,6 +72,12 @@ class AttemptRecord:
     """Simulated time the pile was given to come to rest after the attempt."""
     sim_time_s: float
     """Simulated time of the execution."""
+    target_height_rank: int | None = None
+    """Ground truth, recorded only: the target's place among the visible remaining objects by
+    height at the capture (0 = the highest, as the collision-free strategy measures height); None
+    when nothing was executed, the grasp met no object, or the target was hidden."""
+    target_load: tuple[int, ...] = ()
+    """Ground truth, recorded only: the remaining objects resting on the target at the capture."""
     capture_time_s: float = field(default=0.0, compare=False)
     planning_time_s: float = field(default=0.0, compare=False)
     """Wall time of `planner.plan` (including any privileged rollouts)."""
@@ -104,7 +110,7 @@ class AttemptRecord:
                 f"attempt record has outcome {data.get('outcome')!r}; use one of {[o.value for o in Outcome]}"
             ) from None
         data["displacement_m"] = {int(k): float(v) for k, v in data.get("displacement_m", {}).items()}
-        for key in ("lifted", "binned", "lost", "collided"):
+        for key in ("lifted", "binned", "lost", "collided", "target_load"):
             data[key] = tuple(int(v) for v in data.get(key, ()))
         return _build(AttemptRecord, data, "attempt record")
 
