@@ -287,6 +287,7 @@ def test_target_choice_counts_the_highest_lower_and_loaded_targets() -> None:
     choice = target_choice(records)
     assert choice["ranked_attempts"] == 3
     assert choice["highest_target_fraction"] == pytest.approx(1 / 3)
+    assert choice["lower_target_fraction"] == pytest.approx(2 / 3)
     assert choice["loaded_target_fraction"] == pytest.approx(2 / 3)
     assert choice["success_rate_highest_target"] == 1.0
     assert choice["success_rate_lower_target"] == 0.5 and choice["success_rate_loaded_target"] == 0.5

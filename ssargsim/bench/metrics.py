@@ -173,6 +173,7 @@ def target_choice(executed: Sequence[AttemptRecord]) -> dict[str, float | int | 
     return {
         "ranked_attempts": len(ranked),
         "highest_target_fraction": _ratio(len(highest), len(ranked)),
+        "lower_target_fraction": _ratio(len(lower), len(ranked)),
         "loaded_target_fraction": _ratio(len(loaded), len(ranked)),
         "success_rate_highest_target": success(highest),
         "success_rate_lower_target": success(lower),

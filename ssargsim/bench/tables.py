@@ -317,12 +317,11 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
              "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for p in planners:
         for g, s in by_planner[p].items():
-            lower = None if s.get("highest_target_fraction") is None else 1.0 - s["highest_target_fraction"]
             lines.append(f"| `{p}` | {g} | {format_value(s, 'completion_rate')} {format_interval(s)} | "
                          f"{format_value(s, 'collisions_per_attempt', 2, 1.0, '')} | {format_value(s, 'collision_attempt_fraction')} | "
                          f"{format_value(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
                          f"{format_value(s, 'highest_target_fraction')} ({format_value(s, 'success_rate_highest_target')}) | "
-                         f"{format_value({'lower': lower}, 'lower')} ({format_value(s, 'success_rate_lower_target')}) | "
+                         f"{format_value(s, 'lower_target_fraction')} ({format_value(s, 'success_rate_lower_target')}) | "
                          f"{format_value(s, 'loaded_target_fraction')} ({format_value(s, 'success_rate_loaded_target')}) |")
     text = (f"# Collision-free strategy ablation — profile `{chosen.name}`, seed offset {seed_offset}\n\n"
             + "\n".join(lines) + f"\n\nPaired difference of C_R (`{planners[0]}` minus `{planners[1]}`, same scenes): "
