@@ -13,6 +13,7 @@ from ssargsim.bench.harness import Rollouts, RunFolder, make_observation, resolv
 from ssargsim.control.config import ExecutorConfig
 from ssargsim.control.executor import Executor
 from ssargsim.errors import PrivilegeError, SsargsimError, UnknownPlannerError
+from ssargsim.geometry import backproject, transform_points
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
 from ssargsim.planning.context import PlannerContext
@@ -253,6 +254,18 @@ def test_non_privileged_observations_hold_no_ground_truth(stacked_cell):
             getattr(observation, name)
 
 
+def _tops(capture, depth, ids, min_pixels=1):
+    """Hand-computed height (base-frame z, m) of each object id: the 95th percentile of its pixels'
+    back-projected points, for the ids with at least `min_pixels` pixels."""
+    tops = {}
+    for k in ids:
+        rows, cols = np.nonzero(capture.segmentation == k)
+        if len(rows) >= min_pixels:
+            points = transform_points(capture.T_base_camera, backproject(np.stack([cols, rows], 1), depth[rows, cols], capture.K))
+            tops[k] = np.percentile(points[:, 2], 95)
+    return tops
+
+
 def test_oracle_targets_the_highest_object_and_fits_the_stroke(stacked_cell):
     scene, cell, capture = stacked_cell
     ids = {o.id for o in scene.objects}
@@ -261,14 +274,7 @@ def test_oracle_targets_the_highest_object_and_fits_the_stroke(stacked_cell):
     best = grasps[0]
     assert 0.0 < best.width <= 0.085
     assert best.approach[2] < -np.cos(np.deg2rad(31))  # within 30 degrees of straight down
-    from ssargsim.geometry import backproject, transform_points
-
-    tops = {}
-    for k in ids:
-        rows, cols = np.nonzero(capture.segmentation == k)
-        if len(rows) > 50:
-            pts = transform_points(capture.T_base_camera, backproject(np.stack([cols, rows], 1), capture.depth[rows, cols], capture.K))
-            tops[k] = np.percentile(pts[:, 2], 95)
+    tops = _tops(capture, capture.depth, ids, min_pixels=51)
     assert tops[best.target] >= max(tops.values()) - 0.01
     assert resolve_target(replace(best, target=None), capture, ids) == best.target
 
@@ -278,14 +284,7 @@ def test_height_ranks_order_the_visible_objects_by_their_true_top(stacked_cell):
     ids = {o.id for o in scene.objects}
     ranks = height_ranks(capture, ids, stride=1)
     assert sorted(ranks.values()) == list(range(len(ranks))) and set(ranks) <= ids
-    from ssargsim.geometry import backproject, transform_points
-
-    tops = {}
-    for k in ranks:
-        rows, cols = np.nonzero(capture.segmentation == k)
-        points = transform_points(capture.T_base_camera,
-                                  backproject(np.stack([cols, rows], 1), capture.depth_true[rows, cols], capture.K))
-        tops[k] = np.percentile(points[:, 2], 95)
+    tops = _tops(capture, capture.depth_true, ranks)
     assert sorted(ranks, key=ranks.get) == sorted(tops, key=lambda k: -tops[k])
     assert height_ranks(capture, set()) == {}
 
