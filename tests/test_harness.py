@@ -154,16 +154,19 @@ def test_results_do_not_depend_on_workers(scenario, reference, tmp_path):
     assert mine == ref
 
 
-def test_a_run_recorded_before_a_harness_setting_existed_resumes_at_its_default(scenario, reference):
+def test_a_run_recorded_before_a_setting_existed_resumes_at_its_default(scenario, reference):
     out, _ = reference
     before = (out / "attempts.jsonl").read_text()
     run = json.loads((out / "run.json").read_text())
     del run["config"]["harness"]["precision"]  # as a run.json written before `precision` existed
+    del run["config"]["scenarios"][0]["stacking"]  # ... and before the scenario key `stacking`
     (out / "run.json").write_text(json.dumps(run))
     run_benchmark([scenario], "oracle", out, progress=False)
     assert (out / "attempts.jsonl").read_text() == before
     with pytest.raises(SsargsimError, match="different configuration"):
         run_benchmark([scenario], "oracle", out, progress=False, config=HarnessConfig(precision="bfloat16"))
+    with pytest.raises(SsargsimError, match="different configuration"):
+        run_benchmark([replace(scenario, stacking="heap")], "oracle", out, progress=False)
 
 
 def test_a_different_run_in_the_same_folder_is_refused(scenario, reference):

@@ -71,6 +71,8 @@ def test_malformed_toml_names_the_file(tmp_path):
         ("friction_scale = 0", "friction_scale"),
         ('friction_scale = "low"', "friction_scale"),
         ("graspable_poses = 1", "graspable_poses"),
+        ('stacking = "tower"', "stacking"),
+        ('arrangement = "adjacent"\nstacking = "heap"', "stacking"),
     ],
 )
 def test_bad_values_name_file_key_and_value(tmp_path, line, key):
@@ -95,6 +97,24 @@ def test_friction_scale_and_graspable_poses(tmp_path):
     assert s.to_dict()["friction_scale"] == 0.5 and s.to_dict()["graspable_poses"] is True
     default = load_scenario("similar-stacked")
     assert (default.friction_scale, default.graspable_poses) == (1.0, False)
+
+
+def test_stacking_defaults_to_layer_and_heaps_are_read(tmp_path):
+    assert load_scenario("similar-stacked").stacking == "layer"
+    f = tmp_path / "heap.toml"
+    f.write_text(GOOD + 'stacking = "heap"\n')
+    s = load_scenario(f"{f}:tiny")
+    assert s.stacking == "heap" and s.to_dict()["stacking"] == "heap"
+
+
+def test_the_heap_file_holds_the_stacked_groups_as_heaps():
+    table3 = load_scenario_file(Path(__file__).parent.parent / "scenes" / "table3.toml")
+    heaps = load_scenario_file(Path(__file__).parent.parent / "scenes" / "heaps" / "stacked.toml")
+    assert set(heaps) == {"similar-stacked", "unknown-stacked"}
+    for name, heap in heaps.items():
+        assert heap.stacking == "heap"
+        layer = table3[name]
+        assert (heap.split, heap.counts, heap.rounds, heap.seed) == (layer.split, layer.counts, layer.rounds, layer.seed)
 
 
 def test_split_and_objects_are_exclusive(tmp_path):

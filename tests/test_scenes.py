@@ -9,12 +9,15 @@ import pytest
 from ssargsim.errors import SceneGenerationError
 from ssargsim.geometry import backproject, transform_points
 from ssargsim.sim.camera import CameraRig
-from ssargsim.sim.cell import Cell
+from ssargsim.sim.cell import Cell, PlacedObject
 from ssargsim.sim.robot import CAMERA_NAME
-from ssargsim.sim.config import CellConfig
+from ssargsim.sim.config import CellConfig, GenerationConfig
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import Scenario, load_scenario
-from ssargsim.sim.scenes import Scene, build_cell, contact_graph, generate_scene, neighbour_distances
+from ssargsim.sim.scenes import (
+    Scene, _heap_anchor, _settled_view, _TopView, build_cell, contact_graph, generate_scene, neighbour_distances,
+)
+from boxes import box_asset
 
 
 @pytest.fixture(scope="module")
@@ -259,3 +262,85 @@ def test_friction_scale_replays_exactly(library, tmp_path):
     np.testing.assert_array_equal(cell.object_poses(), np.array([o.pose for o in scene.objects]))
     hulls = np.flatnonzero((cell.geom_object_id == 1) & (cell.model.geom_contype > 0))
     np.testing.assert_array_equal(cell.model.geom_friction[hulls, 0], library.get(scene.objects[0].name).friction * 1.0)
+
+
+def _one_box_view(tmp_path, quat: tuple[float, float, float, float], z: float) -> tuple[Cell, "_TopView"]:
+    cube = box_asset(tmp_path, "cube", (0.05, 0.05, 0.05), 0.2)
+    cell = Cell(CellConfig(), [PlacedObject(cube, (0.5, 0.0, z), quat)])
+    mujoco.mj_forward(cell.model, cell.data)
+    return cell, _settled_view(cell, 0.002)
+
+
+def _height_at(view, x: float, y: float) -> float:
+    """The view's height at a grid point (cell (r, c) is centred at origin + (c, r) res)."""
+    cells = (np.array([x, y]) - view.origin) / view.res
+    assert np.allclose(cells, np.round(cells)), "not a grid point"
+    col, row = np.round(cells).astype(int)
+    return float(view.height[row, col])
+
+
+def test_settled_view_of_a_turned_cube(tmp_path):
+    s = np.sin(np.pi / 8)  # 45 degrees about z: the top view is a diamond of half-diagonal 0.025 sqrt 2
+    _, view = _one_box_view(tmp_path, (np.cos(np.pi / 8), 0.0, 0.0, s), 0.025)
+    assert _height_at(view, 0.5, 0.0) == pytest.approx(0.05, abs=1e-6)
+    assert _height_at(view, 0.53, 0.0) == pytest.approx(0.05, abs=1e-6)  # 0.030 < 0.0354 along a diagonal
+    assert _height_at(view, 0.524, 0.024) == 0.0  # |x| + |y| = 0.048 > 0.0354: beside it
+    assert view.occupancy.sum() == pytest.approx((0.05 / 0.002) ** 2, rel=0.1)  # 5 cm x 5 cm in 2 mm cells
+
+
+def test_settled_view_of_a_tilted_cube(tmp_path):
+    tilt = np.pi / 6  # 30 degrees about y: over its centre the top face is (h/2) / cos(tilt) above it
+    _, view = _one_box_view(tmp_path, (np.cos(tilt / 2), 0.0, np.sin(tilt / 2), 0.0), 0.1)
+    assert _height_at(view, 0.5, 0.0) == pytest.approx(0.1 + 0.025 / np.cos(tilt), abs=1e-6)
+    # towards -x the top face (normal (sin t, 0, cos t)) rises by tan(tilt) per metre up to its ridge
+    # with the -x face, 0.025 (cos t - sin t) = 9.2 mm away; past it the -x face falls
+    assert _height_at(view, 0.494, 0.0) == pytest.approx(0.1 + 0.025 / np.cos(tilt) + 0.006 * np.tan(tilt), abs=1e-6)
+    assert _height_at(view, 0.488, 0.0) == pytest.approx(0.1 + (0.025 - 0.012 * np.cos(tilt)) / np.sin(tilt), abs=1e-6)
+
+
+def test_heap_drops_go_on_the_high_level_spot():
+    view = _TopView(CellConfig(), 0.002)
+    view.height[20:60, 20:60] = 0.05  # a level plateau
+    view.height[100:140, 100:140] = np.where(np.indices((40, 40)).sum(axis=0) % 2, 0.03, 0.09)  # rough, higher
+    view.occupancy = (view.height > 0.005).astype(np.uint8)
+    mask = np.ones((10, 10), dtype=np.uint8)
+    config = GenerationConfig(heap_top_quantile=0.05)
+    for seed in range(5):
+        r, c = _heap_anchor(view, mask, np.random.default_rng(seed), config, support=0.8)
+        assert 20 <= r and r + 10 <= 60 and 20 <= c and c + 10 <= 60
+    flat = replace(config, heap_roughness=0.0)  # ranked by mean height alone, the rough patch wins
+    r, c = _heap_anchor(view, mask, np.random.default_rng(0), flat, support=0.8)
+    assert 100 <= r < 140 and 100 <= c < 140
+    assert _heap_anchor(view, np.ones((50, 50), dtype=np.uint8), np.random.default_rng(0), config, 0.8) is None
+
+
+@pytest.fixture(scope="module")
+def heap_scene(library):
+    return generate_scene(replace(_small("similar-stacked", 6), stacking="heap"), 0, library)
+
+
+def test_a_heap_is_seeded_and_replays_exactly(library, heap_scene, tmp_path):
+    again = generate_scene(replace(_small("similar-stacked", 6), stacking="heap"), 0, library)
+    assert again.to_dict() == heap_scene.to_dict()
+    assert heap_scene.stacking == "heap" and heap_scene.to_dict()["stacking"] == "heap"
+    heap_scene.save(tmp_path / "scene.json")
+    loaded = Scene.load(tmp_path / "scene.json")
+    assert loaded == heap_scene
+    cell = build_cell(loaded, library)
+    np.testing.assert_array_equal(cell.object_poses(), np.array([o.pose for o in heap_scene.objects]))
+
+
+def test_a_heap_stacks_and_counts_what_carries(library, heap_scene):
+    on_others = [o for o in heap_scene.objects if o.resting_on]
+    assert len(on_others) >= 0.3 * len(heap_scene.objects)
+    assert heap_scene.stats["resting_on_others"] == len(on_others)
+    assert heap_scene.stats["carrying_others"] == len({name for o in on_others for name in o.resting_on})
+    cell = build_cell(heap_scene, library)
+    for o in heap_scene.objects:
+        assert cell.in_workspace(np.array(o.pose[:3]), margin=0.0)
+
+
+def test_scenes_recorded_before_stacking_load_as_layers(stacked_scene):
+    recorded = stacked_scene.to_dict()
+    del recorded["stacking"]
+    assert Scene.from_dict(recorded).stacking == "layer"

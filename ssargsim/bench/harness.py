@@ -267,11 +267,15 @@ def _config_dict(config: HarnessConfig) -> dict:
     return json.loads(json.dumps(asdict(config), default=str))
 
 
+_SCENARIO_DEFAULTS = Scenario(name="", source="", arrangement="", counts=(), rounds=0, seed=0).to_dict()
+
+
 def _recorded_config(run_config: dict) -> dict:
-    """A run.json's `config`, with the harness settings added since it was written at their defaults
-    (a run recorded before a setting existed ran as its default)."""
+    """A run.json's `config`, with the harness settings and scenario keys added since it was written
+    at their defaults (a run recorded before a setting existed ran as its default)."""
     harness = {**_config_dict(HarnessConfig()), **run_config.get("harness", {})}
-    return {**run_config, "harness": harness}
+    scenarios = [{**_SCENARIO_DEFAULTS, **s} for s in run_config.get("scenarios", [])]
+    return {**run_config, "harness": harness, "scenarios": scenarios}
 
 
 def run_benchmark(

@@ -183,6 +183,23 @@ class GenerationConfig:
     """Height above the pile from which upper objects are released."""
     settle: SettleConfig = field(default_factory=lambda: SettleConfig(min_time=0.4, max_time=3.0))
     """How a new pile settles before it is checked; a pile that does not settle is a failed try."""
+    heap_base_fraction: float = 0.25
+    """`stacking = "heap"`: fraction of the pile's objects laid out as its base layer."""
+    heap_support: float = 0.8
+    """`stacking = "heap"`: least fraction of a dropped object's footprint over the settled pile (an
+    object with no such spot is dropped with half of it over the pile)."""
+    heap_top_quantile: float = 0.2
+    """`stacking = "heap"`: a drop point is drawn among this best fraction of the supported ones,
+    ranked by the mean height of the pile under the footprint less `heap_roughness` times its
+    standard deviation (high and level first)."""
+    heap_roughness: float = 2.0
+    """`stacking = "heap"`: weight of the height spread under a footprint in ranking drop points."""
+    heap_settle: SettleConfig = field(default_factory=lambda: SettleConfig(min_time=0.2, max_time=4.0))
+    """`stacking = "heap"`: how the pile settles after each drop."""
+    heap_drop_tries: int = 4
+    """`stacking = "heap"`: drops of one object tried (each undone if the pile does not settle, an
+    object leaves the workspace or the new one does not rest on another) before keeping the last that
+    held, or, if none held, giving up the try of the whole pile."""
     max_tries: int = 40
     top_graspable_width: float = 0.075
     """With the scenario key `graspable_poses = true`, resting poses whose top view is less than this
@@ -195,10 +212,10 @@ class GenerationConfig:
 
     def __post_init__(self) -> None:
         _positive(self, "grid_resolution", "adjacent_gap", "neighbour_distance", "drop_clearance", "max_tries",
-                  "top_graspable_width", "orientation_tries")
-        _fraction(self, "overlap_tolerance", "stacked_fraction", "drop_support")
+                  "top_graspable_width", "orientation_tries", "heap_drop_tries")
+        _at_least(self, "heap_roughness", 0.0)
+        _fraction(self, "overlap_tolerance", "stacked_fraction", "drop_support", "heap_support", "heap_top_quantile")
         _at_least(self, "packing_jitter", 0.0)
-        if not 0.0 < self.stacked_base_fraction < 1.0:
-            raise ConfigError(
-                f"GenerationConfig.stacked_base_fraction = {self.stacked_base_fraction}; it must be in (0, 1)."
-            )
+        for name in ("stacked_base_fraction", "heap_base_fraction"):
+            if not 0.0 < getattr(self, name) < 1.0:
+                raise ConfigError(f"GenerationConfig.{name} = {getattr(self, name)}; it must be in (0, 1).")

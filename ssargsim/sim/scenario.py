@@ -7,6 +7,9 @@ Keys of a group (defaults in brackets):
   split = "similar" | "unknown" | "adversarial" | "extra"   (or `objects`)
   objects = ["apple", ...]         list by name instead of a split (sampled without replacement)
   arrangement = "adjacent" | "stacked"
+  stacking = "layer" | "heap"      how a stacked pile is built: "layer" drops the upper half onto the
+                                   base layer at once; "heap" drops the upper three quarters one at a
+                                   time onto the top of the settled pile (stacked only) ["layer"]
   counts = [8, 10, 12]             objects per round; round k uses counts[k % len(counts)]
   rounds = 9
   seed = 0                         base seed; round k of seed s is derived from (s, k)
@@ -28,10 +31,11 @@ from ssargsim.errors import ScenarioError
 from ssargsim.paths import SCENES_DIR
 
 ARRANGEMENTS = ("adjacent", "stacked")
+STACKINGS = ("layer", "heap")
 _KEYS = {
     "split", "objects", "arrangement", "counts", "rounds", "seed",
     "attempt_budget_factor", "consecutive_failure_limit", "extra_objects", "description", "friction_scale",
-    "graspable_poses",
+    "graspable_poses", "stacking",
 }
 
 
@@ -56,6 +60,9 @@ class Scenario:
     """Factor on every object's material sliding friction."""
     graspable_poses: bool = False
     """Prefer resting poses a top-down grasp fits; False draws poses by probability alone."""
+    stacking: str = "layer"
+    """How a stacked pile is built (`STACKINGS`): a base layer and a batch dropped on it, or a heap
+    dropped one object at a time onto the settled pile's top."""
 
     def count(self, round_index: int) -> int:
         """Objects in round `round_index` (0-based): the counts cycle."""
@@ -68,7 +75,7 @@ class Scenario:
             "objects": list(self.objects), "attempt_budget_factor": self.attempt_budget_factor,
             "consecutive_failure_limit": self.consecutive_failure_limit,
             "extra_objects": list(self.extra_objects), "friction_scale": self.friction_scale,
-            "graspable_poses": self.graspable_poses,
+            "graspable_poses": self.graspable_poses, "stacking": self.stacking,
         }
 
 
@@ -122,6 +129,11 @@ def _parse_group(path: Path, name: str, table: object) -> Scenario:
     graspable = table.get("graspable_poses", False)
     if not isinstance(graspable, bool):
         raise _bad(path, name, "graspable_poses", graspable, "must be true or false")
+    stacking = table.get("stacking", "layer")
+    if stacking not in STACKINGS:
+        raise _bad(path, name, "stacking", stacking, f"must be one of {STACKINGS}")
+    if stacking != "layer" and arrangement != "stacked":
+        raise _bad(path, name, "stacking", stacking, "applies to arrangement = \"stacked\" only")
     return Scenario(
         name=name,
         source=str(path),
@@ -137,6 +149,7 @@ def _parse_group(path: Path, name: str, table: object) -> Scenario:
         description=str(table.get("description", "")),
         friction_scale=_friction_scale(path, name, table),
         graspable_poses=graspable,
+        stacking=stacking,
     )
 
 

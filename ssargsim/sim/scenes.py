@@ -2,7 +2,10 @@
 
 Adjacent: every object in a stable resting pose on the table, each within 1 cm of a neighbour,
 no two overlapping in the top view. Stacked: a base layer packed like an adjacent scene, the rest
-dropped onto it, so that at least 30 % of the objects rest on other objects. Resting poses are
+dropped onto it, so that at least 30 % of the objects rest on other objects; with the scenario key
+`stacking = "layer"` (the default) half the objects form the base and the others are released
+together over it, with `stacking = "heap"` a quarter form the base and the others are dropped one at
+a time onto the highest part of the settled pile, so that objects carry others. Resting poses are
 drawn by their stable-pose probability (natural piles) unless the scenario sets
 `graspable_poses`. Both settle under physics until at rest (a pile that does not is a failed try). A try that fails a check (an object left the workspace, the statistics do
 not hold) is repeated with a seed derived from (seed, round, try); it is never silently dropped.
@@ -30,7 +33,7 @@ from ssargsim.sim.objects import ObjectAsset, ObjectLibrary
 from ssargsim.seeding import Stream
 from ssargsim.sim.resting import narrowest_width, sample_resting_rotation
 from ssargsim.sim.scenario import Scenario
-from ssargsim.sim.settle import settle
+from ssargsim.sim.settle import Settling, settle
 
 
 @dataclass(frozen=True)
@@ -63,6 +66,8 @@ class Scene:
     """The scenario's factor on every object's material friction; `build_cell` applies it."""
     graspable_poses: bool = False
     """Whether resting poses a top-down grasp fits were preferred (else natural poses)."""
+    stacking: str = "layer"
+    """How a stacked pile was built (the scenario key); recorded, not needed to replay it."""
 
     def to_dict(self) -> dict:
         return {
@@ -70,6 +75,7 @@ class Scene:
             "arrangement": self.arrangement, "tries": self.tries,
             "extra_objects": list(self.extra_objects), "stats": self.stats,
             "friction_scale": self.friction_scale, "graspable_poses": self.graspable_poses,
+            "stacking": self.stacking,
             "objects": [
                 {
                     "id": o.id, "name": o.name, "split": o.split, "pose": list(o.pose),
@@ -85,7 +91,7 @@ class Scene:
             scenario=d["scenario"], round=int(d["round"]), seed=int(d["seed"]), arrangement=d["arrangement"],
             tries=int(d.get("tries", 1)), extra_objects=tuple(d.get("extra_objects", ())),
             stats=dict(d.get("stats", {})), friction_scale=float(d.get("friction_scale", 1.0)),
-            graspable_poses=bool(d.get("graspable_poses", False)),
+            graspable_poses=bool(d.get("graspable_poses", False)), stacking=str(d.get("stacking", "layer")),
             objects=tuple(
                 SceneObject(
                     id=int(o["id"]), name=o["name"], split=o["split"], pose=tuple(float(v) for v in o["pose"]),
@@ -191,6 +197,63 @@ class _TopView:
         r, c = anchor
         return self.origin + (np.array([c, r]) - lo) * self.res
 
+    def world_footprint(self, points: np.ndarray, pad: int = 0) -> np.ndarray:
+        """Boolean grid (padded by `pad` cells on every side) of the convex top view of world points (m)."""
+        mask = np.zeros((self.shape[0] + 2 * pad, self.shape[1] + 2 * pad), dtype=np.uint8)
+        cells = np.round((points[:, :2] - self.origin) / self.res).astype(np.int32) + pad
+        cv2.fillConvexPoly(mask, cv2.convexHull(cells.reshape(-1, 1, 2)), 1)
+        return mask.astype(bool)
+
+
+def _world_hulls(cell: Cell) -> list[np.ndarray]:
+    """Each object's convex-hull vertices at its current pose, base frame (m)."""
+    return [
+        _hull_vertices(cell.objects[k].asset) @ cell.data.xmat[body].reshape(3, 3).T + cell.data.xpos[body]
+        for k, body in enumerate(cell.object_body_ids)
+    ]
+
+
+@functools.lru_cache(maxsize=512)
+def _hull_planes(hull_meshes: tuple[Path, ...]) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+    """Each convex piece of an object as half-spaces n . p <= d: (normals [F, 3], offsets [F],
+    vertices [V, 3]), object frame (m)."""
+    pieces = []
+    for h in hull_meshes:
+        hull = trimesh.load(str(h), force="mesh").convex_hull
+        normals, vertices = np.asarray(hull.face_normals), np.asarray(hull.vertices)
+        pieces.append((normals, np.einsum("ij,ij->i", normals, vertices[hull.faces[:, 0]]), vertices))
+    return tuple(pieces)
+
+
+def _settled_view(cell: Cell, res: float, tolerance: float = 1e-4) -> "_TopView":
+    """The top view of a settled pile: `height` is the top surface of the objects' collision hulls
+    over each grid cell (m above the table), `occupancy` where it is above the table."""
+    view = _TopView(cell.config, res)
+    for k, body in enumerate(cell.object_body_ids):
+        rotation, position = cell.data.xmat[body].reshape(3, 3), cell.data.xpos[body]
+        for normals, offsets, vertices in _hull_planes(tuple(cell.objects[k].asset.hull_meshes)):
+            n = normals @ rotation.T
+            d = offsets + n @ position
+            lo = np.maximum(np.floor(((vertices @ rotation.T + position)[:, :2].min(axis=0) - view.origin) / res), 0)
+            hi = np.ceil(((vertices @ rotation.T + position)[:, :2].max(axis=0) - view.origin) / res) + 1
+            hi = np.minimum(hi, [view.shape[1], view.shape[0]])
+            if np.any(hi <= lo):
+                continue  # the piece lies outside the workspace
+            (c0, r0), (c1, r1) = lo.astype(int), hi.astype(int)
+            rows, cols = np.mgrid[r0:r1, c0:c1]
+            xy = np.stack([cols, rows], axis=-1) * res + view.origin  # cell (r, c) is centred at origin + (c, r) res
+            up, down, side = n[:, 2] > 1e-6, n[:, 2] < -1e-6, np.abs(n[:, 2]) <= 1e-6
+            # The piece's top over (x, y) is the lowest of its upward faces' planes, its bottom the
+            # highest of its downward ones; (x, y) is over the piece where top >= bottom and every
+            # vertical face holds.
+            top = np.min((d[up] - xy @ n[up, :2].T) / n[up, 2], axis=-1)
+            bottom = np.max((d[down] - xy @ n[down, :2].T) / n[down, 2], axis=-1, initial=-np.inf)
+            inside = (top >= bottom - tolerance) & np.all(xy @ n[side, :2].T <= d[side] + tolerance, axis=-1)
+            region = view.height[r0:r1, c0:c1]
+            np.maximum(region, np.where(inside, top, 0.0).astype(np.float32), out=region)
+    view.occupancy = (view.height > 0.005).astype(np.uint8)
+    return view
+
 
 def _oriented(
     asset: ObjectAsset, rng: np.random.Generator, config: GenerationConfig, prefer_graspable: bool
@@ -249,24 +312,54 @@ def _drop_anchor(
     return tuple(int(v) for v in candidates[rng.integers(len(candidates))])
 
 
+def _heap_anchor(view: "_TopView", mask: np.ndarray, rng: np.random.Generator, config: GenerationConfig,
+                 support: float) -> tuple[int, int] | None:
+    """Top-left cell of a footprint on a high, level part of a settled pile: drawn among the
+    `heap_top_quantile` best anchors whose footprint lies at least `support` over the pile,
+    ranked by the mean height under the footprint less `heap_roughness` times its spread."""
+    h, w = mask.shape
+    if h >= view.shape[0] or w >= view.shape[1]:
+        return None
+    kernel = mask.astype(np.float32)
+    area = float(mask.sum())
+    rows, cols = view.shape[0] - h + 1, view.shape[1] - w + 1
+
+    def under(image: np.ndarray) -> np.ndarray:  # sum of `image` under the footprint at each anchor
+        return cv2.filter2D(image, -1, kernel, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT)[:rows, :cols]
+
+    covered = under(view.occupancy.astype(np.float32))
+    candidates = np.argwhere(covered >= support * area)
+    if len(candidates) == 0:
+        return None
+    r, c = candidates[:, 0], candidates[:, 1]
+    mean = under(view.height)[r, c] / area
+    spread = np.sqrt(np.maximum(under(view.height**2)[r, c] / area - mean**2, 0.0))
+    score = mean - config.heap_roughness * spread
+    best = candidates[score >= np.quantile(score, 1.0 - config.heap_top_quantile)]
+    return tuple(int(v) for v in best[rng.integers(len(best))])
+
+
+def _area_order(assets: Sequence[ObjectAsset], rng: np.random.Generator) -> np.ndarray:
+    """Indices of the assets, largest footprint first (a jittered order): the large ones need the
+    room, and small objects then fill the gaps or, in a stacked pile, land on them."""
+    areas = [float(a.extents[0] * a.extents[1] + a.extents[0] * a.extents[2] + a.extents[1] * a.extents[2]) for a in assets]
+    return np.argsort([-area * rng.uniform(0.8, 1.25) for area in areas], kind="stable")
+
+
 def _layout(
     assets: Sequence[ObjectAsset],
-    arrangement: str,
+    n_base: int,
     rng: np.random.Generator,
     cell_config: CellConfig,
     config: GenerationConfig,
     prefer_graspable: bool,
 ) -> list[PlacedObject]:
-    """Initial (pre-physics) poses: packed base layer, then, if stacked, objects dropped on it."""
+    """Initial (pre-physics) poses: a packed base layer of `n_base` objects, the rest released
+    together over it."""
     view = _TopView(cell_config, config.grid_resolution)
     gap_cells = max(1, int(round(config.adjacent_gap / config.grid_resolution)))
-    n_base = len(assets) if arrangement == "adjacent" else max(1, int(round(len(assets) * config.stacked_base_fraction)))
-    # Largest footprints first (a jittered order): they need the room, and small objects then fill
-    # the gaps or, in a stacked pile, land on them.
-    areas = [float(a.extents[0] * a.extents[1] + a.extents[0] * a.extents[2] + a.extents[1] * a.extents[2]) for a in assets]
-    order = np.argsort([-area * rng.uniform(0.8, 1.25) for area in areas], kind="stable")
     placed: list[PlacedObject] = []
-    for index, asset in enumerate(assets[i] for i in order):
+    for index, asset in enumerate(assets[i] for i in _area_order(assets, rng)):
         for _ in range(config.orientation_tries):
             rotation, verts = _oriented(asset, rng, config, prefer_graspable)
             mask, lo = view.footprint(verts[:, :2])
@@ -288,6 +381,68 @@ def _layout(
         view.stamp(mask, anchor, base_z + float(np.ptp(verts[:, 2])))
         placed.append(PlacedObject(asset, (float(xy[0]), float(xy[1]), float(z)), tuple(matrix_to_quat(rotation))))
     return placed
+
+
+def _drop_point(cell: Cell, asset: ObjectAsset, rng: np.random.Generator, config: GenerationConfig,
+                prefer_graspable: bool) -> PlacedObject:
+    """`asset` in a resting orientation, released `drop_clearance` above a high, level spot of the
+    settled pile in `cell`; an object too long for a level spot goes half over the pile (it will lean)."""
+    view = _settled_view(cell, config.grid_resolution)
+    for support in (config.heap_support, config.heap_support / 2):
+        for _ in range(config.orientation_tries):
+            rotation, verts = _oriented(asset, rng, config, prefer_graspable)
+            mask, lo = view.footprint(verts[:, :2])
+            anchor = _heap_anchor(view, mask, rng, config, support)
+            if anchor is not None:
+                xy = view.cell_to_xy(anchor, lo)
+                z = view.max_height(mask, anchor) + config.drop_clearance - verts[:, 2].min()
+                return PlacedObject(asset, (float(xy[0]), float(xy[1]), float(z)), tuple(matrix_to_quat(rotation)))
+    raise SceneGenerationError(f"no drop point for {asset.name} over the heap")
+
+
+def _heap(
+    assets: Sequence[ObjectAsset],
+    rng: np.random.Generator,
+    cell_config: CellConfig,
+    config: GenerationConfig,
+    prefer_graspable: bool,
+) -> tuple[Cell, Settling]:
+    """A heap: the largest `heap_base_fraction` of the objects packed on the table and settled, then
+    every other object, one at a time, released over a high, level spot of the settled pile and
+    settled, the way a person builds a stacked scene: a drop after which the pile does not settle,
+    an object leaves the workspace or the new object does not rest on another is undone and drawn
+    again, up to `heap_drop_tries` times (the last drop that held is kept if the object never stays
+    on the pile).
+
+    SceneGenerationError when the base does not settle, or an object finds no drop that holds."""
+    order = _area_order(assets, rng)
+    n_base = max(1, int(round(len(assets) * config.heap_base_fraction)))
+    cell = Cell(cell_config, _layout([assets[i] for i in order[:n_base]], n_base, rng, cell_config, config,
+                                     prefer_graspable))
+    settling = settle(cell, config.settle)
+    if not settling.settled or _left_workspace(cell):
+        raise SceneGenerationError("the heap's base layer did not come to rest in the workspace")
+    for asset in (assets[i] for i in order[n_base:]):
+        poses = cell.object_poses()
+        pile = [PlacedObject(p.asset, tuple(poses[k][:3]), tuple(poses[k][3:])) for k, p in enumerate(cell.objects)]
+        held: tuple[Cell, Settling] | None = None
+        why = ""
+        for _ in range(config.heap_drop_tries):
+            dropped = Cell(cell_config, pile + [_drop_point(cell, asset, rng, config, prefer_graspable)])
+            drop_settling = settle(dropped, config.heap_settle)
+            why = _left_workspace(dropped) or (
+                "" if drop_settling.settled else f"an object still moved at {drop_settling.max_speed_m_s:.3f} m/s"
+            )
+            if why:
+                continue
+            held = (dropped, drop_settling)
+            if contact_graph(dropped)[1][len(pile) + 1]:
+                break  # it rests on the pile; else a later drop may stay on it, or it stays beside
+        if held is None:
+            raise SceneGenerationError(f"no drop of {asset.name} onto the heap held in {config.heap_drop_tries} "
+                                       f"tries (last: {why})")
+        cell, settling = held
+    return cell, settling
 
 
 def contact_graph(cell: Cell) -> tuple[np.ndarray, dict[int, set[int]], dict[int, set[int]]]:
@@ -335,13 +490,7 @@ def neighbour_distances(cell: Cell, distmax: float = 0.05) -> np.ndarray:
 def _top_view_overlap(cell: Cell, res: float) -> float:
     """Largest pairwise top-view overlap, as a fraction of the smaller of the two footprints."""
     view = _TopView(cell.config, res)
-    masks = []
-    for k, body in enumerate(cell.object_body_ids):
-        verts = _hull_vertices(cell.objects[k].asset) @ cell.data.xmat[body].reshape(3, 3).T + cell.data.xpos[body]
-        mask = np.zeros((view.shape[0] + 200, view.shape[1] + 200), dtype=np.uint8)
-        pts = np.round((verts[:, :2] - view.origin) / res).astype(np.int32) + 100
-        cv2.fillConvexPoly(mask, cv2.convexHull(pts.reshape(-1, 1, 2)), 1)
-        masks.append(mask.astype(bool))
+    masks = [view.world_footprint(verts, pad=100) for verts in _world_hulls(cell)]
     worst = 0.0
     for i in range(len(masks)):
         for j in range(i + 1, len(masks)):
@@ -351,15 +500,25 @@ def _top_view_overlap(cell: Cell, res: float) -> float:
     return worst
 
 
+def _left_workspace(cell: Cell) -> str:
+    """Which object left the workspace (fell below the table or off its region), or ""."""
+    for k, pose in enumerate(cell.object_poses()):
+        if pose[2] < -0.02 or not cell.in_workspace(pose[:3], margin=0.0):
+            return f"object {cell.objects[k].asset.name} left the workspace"
+    return ""
+
+
 def _check(cell: Cell, arrangement: str, config: GenerationConfig) -> tuple[str | None, dict]:
     """Why a settled try is rejected (None if accepted), and its statistics."""
     poses = cell.object_poses()
-    for k, pose in enumerate(poses):
-        if pose[2] < -0.02 or not cell.in_workspace(pose[:3], margin=0.0):
-            return f"object {cell.objects[k].asset.name} left the workspace", {}
+    left = _left_workspace(cell)
+    if left:
+        return left, {}
     on_table, below, _ = contact_graph(cell)
     stacked = sum(1 for k in below if below[k])
-    stats = {"resting_on_others": stacked, "fraction_on_others": stacked / len(poses), "on_table": int(on_table.sum())}
+    carrying = len(set().union(*below.values()))
+    stats = {"resting_on_others": stacked, "fraction_on_others": stacked / len(poses), "on_table": int(on_table.sum()),
+             "carrying_others": carrying}
     if arrangement == "adjacent":
         nearest = neighbour_distances(cell, distmax=0.05)
         overlap = _top_view_overlap(cell, config.grid_resolution)
@@ -377,7 +536,7 @@ def _check(cell: Cell, arrangement: str, config: GenerationConfig) -> tuple[str 
 
 def scene_from_cell(cell: Cell, scenario: str, round_index: int, seed: int, arrangement: str, tries: int,
                     extra_objects: tuple[str, ...] = (), stats: dict | None = None, friction_scale: float = 1.0,
-                    graspable_poses: bool = False) -> Scene:
+                    graspable_poses: bool = False, stacking: str = "layer") -> Scene:
     """Records the current object poses and contacts of a cell as a Scene."""
     poses = cell.object_poses()
     on_table, below, _ = contact_graph(cell)
@@ -391,7 +550,7 @@ def scene_from_cell(cell: Cell, scenario: str, round_index: int, seed: int, arra
         for k, p in enumerate(cell.objects)
     )
     return Scene(scenario, round_index, seed, arrangement, objects, tries, extra_objects, stats or {}, friction_scale,
-                 graspable_poses)
+                 graspable_poses, stacking)
 
 
 def generate_scene(
@@ -421,14 +580,13 @@ def generate_scene(
         names = [pool[i] for i in rng.choice(len(pool), size=count, replace=False)]
         assets = [library.get(name) for name in names]
         try:
-            placed = _layout(assets, scenario.arrangement, rng, cell_config, config, scenario.graspable_poses)
-        except SceneGenerationError as error:
-            reasons.append(str(error))
-            continue
-        cell = Cell(cell_config, placed)
-        try:
-            settling = settle(cell, config.settle)
-        except PhysicsError as error:
+            if scenario.stacking == "heap":
+                cell, settling = _heap(assets, rng, cell_config, config, scenario.graspable_poses)
+            else:
+                n_base = count if scenario.arrangement == "adjacent" else max(1, round(count * config.stacked_base_fraction))
+                cell = Cell(cell_config, _layout(assets, n_base, rng, cell_config, config, scenario.graspable_poses))
+                settling = settle(cell, config.settle)
+        except (SceneGenerationError, PhysicsError) as error:
             reasons.append(str(error))
             continue
         if not settling.settled:
@@ -442,7 +600,7 @@ def generate_scene(
             stats["settle_time_s"] = settling.sim_time_s
             return scene_from_cell(
                 cell, scenario.name, round_index, seed, scenario.arrangement, attempt + 1,
-                scenario.extra_objects, stats, scenario.friction_scale, scenario.graspable_poses,
+                scenario.extra_objects, stats, scenario.friction_scale, scenario.graspable_poses, scenario.stacking,
             )
         reasons.append(reason)
     raise SceneGenerationError(
