@@ -13,6 +13,7 @@ from ssargsim.bench.metrics import (
     OVERALL,
     cluster_bootstrap_interval,
     markdown_table,
+    pile_statistics,
     summarize,
     summarize_by_scenario,
     target_choice,
@@ -193,8 +194,12 @@ def test_summarize_by_scenario_and_markdown_layout() -> None:
 
 def test_summary_states_the_scene_options() -> None:
     attempts = [attempt("s", 0, 0, Outcome.SUCCESS)]
-    rounds = [round_record("s", 0, 1, attempts, scene={"graspable_poses": False, "friction_scale": 0.7})]
-    assert summarize(attempts, rounds)["scene_options"] == {"graspable_poses": [False], "friction_scale": [0.7]}
+    rounds = [round_record("s", 0, 1, attempts, scene={"graspable_poses": False, "friction_scale": 0.7,
+                                                       "stacking": "heap"})]
+    assert summarize(attempts, rounds)["scene_options"] == {"graspable_poses": [False], "friction_scale": [0.7],
+                                                            "stacking": ["heap"]}
+    before = [round_record("s", 0, 1, attempts, scene={"graspable_poses": False, "friction_scale": 0.7})]
+    assert summarize(attempts, before)["scene_options"]["stacking"] == []  # recorded before the key
 
 
 def test_privileged_planners_are_marked() -> None:
@@ -292,6 +297,18 @@ def test_target_choice_counts_the_highest_lower_and_loaded_targets() -> None:
     assert choice["success_rate_highest_target"] == 1.0
     assert choice["success_rate_lower_target"] == 0.5 and choice["success_rate_loaded_target"] == 0.5
     assert target_choice(records[3:])["highest_target_fraction"] is None
+
+
+def test_pile_statistics_average_the_rounds_scene_statistics() -> None:
+    rounds = [round_record("s", 0, 8, [], scene={"stats": {"fraction_on_others": 0.5, "carrying_others": 2}}),
+              round_record("s", 1, 10, [], scene={"stats": {"fraction_on_others": 0.3, "carrying_others": 5}}),
+              round_record("s", 2, 10, [], scene={"stats": {"fraction_on_others": 0.4}})]  # before carrying_others
+    piles = pile_statistics(rounds)
+    assert piles["pile_fraction_on_others"] == pytest.approx(0.4)
+    assert piles["pile_fraction_carrying"] == pytest.approx((2 / 8 + 5 / 10) / 2)
+    assert pile_statistics([round_record("s", 0, 8, [])]) == {"pile_fraction_on_others": None,
+                                                             "pile_fraction_carrying": None}
+    assert summarize([], rounds)["pile_fraction_on_others"] == pytest.approx(0.4)
 
 
 def test_records_written_before_the_target_fields_still_load() -> None:

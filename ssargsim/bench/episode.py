@@ -217,7 +217,7 @@ class ClearingEpisode:
             cleared=len(self.binned) == len(names), end_reason=end_reason,
             unsettled_attempts=sum(not a.settled for a in self.attempts), scene_tries=self.scene.tries,
             scene={"stats": self.scene.stats, "graspable_poses": self.scene.graspable_poses,
-                   "friction_scale": self.scene.friction_scale},
+                   "friction_scale": self.scene.friction_scale, "stacking": self.scene.stacking},
             generation_time_s=self.generation_time_s, wall_time_s=time.perf_counter() - self._start,
         )
 

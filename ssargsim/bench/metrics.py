@@ -121,7 +121,8 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "headline": HEADLINE,
         "rounds": len(rounds),
         "scene_options": {
-            key: sorted({r.scene.get(key) for r in rounds if key in r.scene}) for key in ("graspable_poses", "friction_scale")
+            key: sorted({r.scene.get(key) for r in rounds if key in r.scene})
+            for key in ("graspable_poses", "friction_scale", "stacking")
         },
         "rounds_cleared": sum(r.cleared for r in rounds),
         "n_objects": n_objects,
@@ -146,6 +147,7 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "collision_attempt_fraction": _mean([float(a.collisions > 0) for a in executed]),
         "mean_disturbance_m": _mean(disturbances),
         **target_choice(executed),
+        **pile_statistics(rounds),
         "mean_planning_time_s": _mean(planning),
         "median_planning_time_s": float(np.median(planning)) if planning else None,
         "mean_execution_time_s": _mean([a.execution_time_s for a in executed]),
@@ -178,6 +180,17 @@ def target_choice(executed: Sequence[AttemptRecord]) -> dict[str, float | int | 
         "success_rate_highest_target": success(highest),
         "success_rate_lower_target": success(lower),
         "success_rate_loaded_target": success(loaded),
+    }
+
+
+def pile_statistics(rounds: Sequence[RoundRecord]) -> dict[str, float | None]:
+    """How stacked the generated piles were at the start of their rounds (the scene statistics of
+    `ssargsim.sim.scenes`): the mean share of a pile's objects resting on others and of those
+    carrying another. None where no round recorded it (`carrying_others` is newer)."""
+    stats = [(r.scene.get("stats") or {}, r.n_objects) for r in rounds]
+    return {
+        "pile_fraction_on_others": _mean([st["fraction_on_others"] for st, _ in stats if "fraction_on_others" in st]),
+        "pile_fraction_carrying": _mean([st["carrying_others"] / n for st, n in stats if "carrying_others" in st and n]),
     }
 
 

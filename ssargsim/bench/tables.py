@@ -313,8 +313,9 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
     by_planner = {p: pooled_summaries(f, rounds[p], STACKED_GROUPS) for p, f in folders.items()}
     paired = paired_difference(rounds[planners[0]], rounds[planners[1]])
     lines = ["| Planner | group | C_R [95 %] | Collisions / attempt | Attempts with a collision | Disturbance (mm) "
-             "| Aimed at the highest object (success) | at a lower one (success) | at one carrying another (success) |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "| Aimed at the highest object (success) | at a lower one (success) | at one carrying another (success) "
+             "| Pile: on others / carrying |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for p in planners:
         for g, s in by_planner[p].items():
             lines.append(f"| `{p}` | {g} | {format_value(s, 'completion_rate')} {format_interval(s)} | "
@@ -322,7 +323,8 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
                          f"{format_value(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
                          f"{format_value(s, 'highest_target_fraction')} ({format_value(s, 'success_rate_highest_target')}) | "
                          f"{format_value(s, 'lower_target_fraction')} ({format_value(s, 'success_rate_lower_target')}) | "
-                         f"{format_value(s, 'loaded_target_fraction')} ({format_value(s, 'success_rate_loaded_target')}) |")
+                         f"{format_value(s, 'loaded_target_fraction')} ({format_value(s, 'success_rate_loaded_target')}) | "
+                         f"{format_value(s, 'pile_fraction_on_others', 0)} / {format_value(s, 'pile_fraction_carrying', 0)} |")
     text = (f"# Collision-free strategy ablation — profile `{chosen.name}`, seed offset {seed_offset}\n\n"
             + "\n".join(lines) + f"\n\nPaired difference of C_R (`{planners[0]}` minus `{planners[1]}`, same scenes): "
             f"{100 * paired['difference']:+.1f} points, 95 % paired cluster bootstrap [{100 * paired['ci95_low']:+.1f}, "
@@ -331,7 +333,9 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
             "\nThe last three columns are ground truth the harness records at each capture and no planner "
             "sees: the share of executed attempts aimed at the highest visible object, at a lower one, and at "
             "one with another object resting on it, each with its success rate (n/a for runs recorded before "
-            "these fields).\n")
+            "these fields). The last column is how stacked the piles were when their rounds began: the mean "
+            "share of a pile's objects resting on others, and of those carrying another (n/a before it was "
+            "recorded).\n")
     result = {"planners": list(planners), "paired_difference": paired, "by_planner": by_planner,
               "_provenance": _provenance(chosen, seed_offset, planners)}
     out = Path(out)
