@@ -401,7 +401,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """Two run folders on the scenes they share: C_R of each and the paired difference (ssargsim.bench.compare)."""
     from ssargsim.bench.compare import write_comparison
 
-    _, text = write_comparison(Path(args.a), Path(args.b), args.out)
+    _, text = write_comparison(Path(args.a), Path(args.b), args.out, [(Path(x), Path(y)) for x, y in args.pool])
     print(text, end="")
     if args.out is not None:
         print(f"written {args.out}/compare.md and compare.json")
@@ -656,6 +656,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="two run folders on the scenes they share: C_R and the paired difference")
     p.add_argument("a", metavar="RUN_A", help="a run folder (the --out of `ssargsim run`, or runs/<planner> of a bench)")
     p.add_argument("b", metavar="RUN_B", help="the run A is set against (e.g. ss-argnet's on the same seeds)")
+    p.add_argument("--pool", nargs=2, action="append", default=[], metavar=("RUN_A2", "RUN_B2"),
+                   help="two more run folders on other seeds (e.g. another --seed-offset), pooled into A and B "
+                        "(repeatable)")
     p.add_argument("--out", type=_out_dir, default=None, help="also write compare.md and compare.json here")
     p.set_defaults(func=cmd_compare)
 

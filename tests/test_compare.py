@@ -64,3 +64,17 @@ def test_the_command_prints_and_writes_the_table(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "`mine` (A) against `ss-argnet` (B)" in printed and "+40.0 [+40.0, +40.0]" in printed
     assert (tmp_path / "out" / "compare.md").is_file()
+
+
+def test_runs_on_other_seeds_pool_into_one_comparison(tmp_path, capsys):
+    a1 = _run(tmp_path / "a1", "mine", [(4, 5), (3, 4)])
+    b1 = _run(tmp_path / "b1", "ss-argnet", [(2, 5), (3, 6)])
+    a2 = _run(tmp_path / "a2", "mine", [(1, 4)], seed=10)  # another seed offset
+    b2 = _run(tmp_path / "b2", "ss-argnet", [(2, 3)], seed=10)
+    result, _ = write_comparison(a1, b1, pool=[(a2, b2)])
+    overall = result["groups"]["overall"]
+    assert overall["rounds"] == 3 and overall["paired"]["difference"] == pytest.approx(8 / 13 - 7 / 14)
+    assert main(["compare", str(a1), str(b1), "--pool", str(a2), str(b2)]) == 0
+    assert "| **overall** | 3 | 8 / 13 |" in capsys.readouterr().out
+    with pytest.raises(ConfigError, match="is in both"):  # the same scenes pooled twice
+        write_comparison(a1, b1, pool=[(a1, b1)])

@@ -5,7 +5,8 @@ seed, and its scene must be the same (the same objects): the difference of C_R (
 then measured on identical piles, with its 95 % paired cluster-bootstrap interval (rounds
 resampled together; `ssargsim.bench.tables.paired_difference`), per group and over all shared
 rounds. Rounds only one run holds are counted and left out. This is how a plug-in planner, a
-variant or a rerun on another machine is set against `ss-argnet` (or anything) fairly.
+variant or a rerun on another machine is set against `ss-argnet` (or anything) fairly. Runs on
+other seeds (another `--seed-offset`) pool: `--pool RUN_A2 RUN_B2` adds their rounds to each side.
 """
 
 from __future__ import annotations
@@ -44,6 +45,22 @@ def read_run(path: Path) -> Run:
     rounds = tuple(RunFolder(path).finished_rounds())
     planners = sorted({r.planner for r in rounds})
     return Run(path, planners[0] if len(planners) == 1 else "+".join(planners) or "?", rounds)
+
+
+def pooled_run(runs: Sequence[Run]) -> Run:
+    """One run of the rounds of several (e.g. the same planner on two seed offsets); ConfigError
+    if two of them hold the same scene (group, round and seed)."""
+    seen: dict[tuple[str, int, int], Path] = {}
+    for run in runs:
+        for r in run.rounds:
+            key = (r.scenario, r.round, r.seed)
+            if key in seen:
+                raise ConfigError(f"{r.scenario} round {r.round} (seed {r.seed}) is in both {seen[key]} and "
+                                  f"{run.path}: pool runs made on other seeds, each once")
+            seen[key] = run.path
+    planners = sorted({run.planner for run in runs})
+    return Run(Path(" + ".join(str(run.path) for run in runs)), "+".join(planners),
+               tuple(r for run in runs for r in run.rounds))
 
 
 def _pairs(a: Run, b: Run) -> tuple[list[RoundRecord], list[RoundRecord], int]:
@@ -104,9 +121,12 @@ def comparison_markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_comparison(a: Path, b: Path, out: Path | None = None) -> tuple[dict, str]:
-    """Compares run folders a and b; with `out`, writes compare.md and compare.json there."""
-    result = compare_runs(read_run(a), read_run(b))
+def write_comparison(a: Path, b: Path, out: Path | None = None,
+                     pool: Sequence[tuple[Path, Path]] = ()) -> tuple[dict, str]:
+    """Compares run folders a and b, each with the matching folder of every `pool` pair added;
+    with `out`, writes compare.md and compare.json there."""
+    pairs = [(a, b), *pool]
+    result = compare_runs(pooled_run([read_run(x) for x, _ in pairs]), pooled_run([read_run(y) for _, y in pairs]))
     text = comparison_markdown(result)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)

@@ -275,9 +275,10 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
 def paired_difference(with_rounds: Sequence[RoundRecord], without_rounds: Sequence[RoundRecord],
                       resamples: int = 2000, seed: int = 0) -> dict[str, float]:
     """C_R with minus C_R without over the same scenes, and its 95 % paired cluster-bootstrap
-    interval (rounds resampled together, each arm's ratio of sums recomputed)."""
-    keyed = {r.key: r for r in without_rounds}
-    pairs = [(r, keyed[r.key]) for r in with_rounds if r.key in keyed]
+    interval (rounds resampled together, each arm's ratio of sums recomputed). Rounds pair by group,
+    round index and seed, so rounds pooled from several seed offsets pair with their own scenes."""
+    keyed = {(r.scenario, r.round, r.seed): r for r in without_rounds}
+    pairs = [(r, keyed[(r.scenario, r.round, r.seed)]) for r in with_rounds if (r.scenario, r.round, r.seed) in keyed]
     if not pairs:
         raise ConfigError("no round was run by both planners; run the ablation on the same groups and seeds")
     a = np.array([[r.successes, r.attempts] for r, _ in pairs], float)
