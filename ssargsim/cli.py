@@ -494,7 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
     q = data.add_parser("segmentation", help="instance segmentation of piles in COCO format (resumable)")
     q.add_argument("--objects", choices=("pool", "similar", "unknown", "adversarial"), default="pool",
                    help="pool: the grasp data's training pool, train/val by scene; a split: test only")
-    q.add_argument("--arrangement", choices=("adjacent", "stacked", "mixed"), default="mixed")
+    q.add_argument("--arrangement", choices=("adjacent", "stacked", "heaped", "mixed"), default="mixed",
+                   help="heaped: stacked piles built as heaps (objects dropped one at a time onto the pile's top)")
     q.add_argument("--n", type=_int_at_least(1), required=True, help="images to write (at least), one a scene")
     _tools_argument(q)
     q.add_argument("--seed", type=_int_at_least(0), default=0)

@@ -16,7 +16,7 @@ from ssargsim.datasets.coco import (
     CocoSegmentation, annotations_path, instance_annotations, read_depth_png, write_coco, write_frame,
 )
 from ssargsim.datasets.segmentation_dataset import (
-    SegmentationDataConfig, object_sets, write_segmentation_dataset,
+    SegmentationDataConfig, object_sets, segmentation_scene, write_segmentation_dataset,
 )
 from ssargsim.errors import ConfigError, InputError, MissingDataError
 from ssargsim.sim.objects import ObjectLibrary
@@ -159,3 +159,13 @@ def test_bad_configs_are_refused():
         SegmentationDataConfig(min_objects=4, max_objects=3)
     with pytest.raises(ConfigError, match="stacked_probability"):
         replace(SMALL, stacked_probability=1.5)
+
+
+def test_heaped_scenes_draw_the_stacked_scenes_objects_built_as_heaps():
+    library = ObjectLibrary.load()
+    names = library.names("similar")
+    layered, _ = segmentation_scene(library, names, "stacked", 3, 2, SMALL)
+    heaped, _ = segmentation_scene(library, names, "heaped", 3, 2, SMALL)
+    assert (layered.stacking, heaped.stacking) == ("layer", "heap")
+    assert heaped.arrangement == layered.arrangement == "stacked"
+    assert sorted(o.name for o in heaped.objects) == sorted(o.name for o in layered.objects)

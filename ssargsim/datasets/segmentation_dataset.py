@@ -13,8 +13,10 @@ Objects:
                from its own seed, so the parts share objects, never scenes);
   similar, unknown, adversarial
                that split only, all in `test/` (never for training).
-Arrangement: adjacent, stacked (2-15 objects), or mixed (`stacked_probability` of the piles
-stacked). `scenes.jsonl` logs every finished scene with its annotations (flushed and fsynced): a
+Arrangement: adjacent, stacked (2-15 objects), heaped (stacked piles built as heaps, the
+scenario key `stacking = "heap"`: more objects on others), or mixed (`stacked_probability` of the
+piles stacked, as layers). With the same seed, a heaped set draws the same objects and counts as
+the stacked one, scene by scene. `scenes.jsonl` logs every finished scene with its annotations (flushed and fsynced): a
 run resumes after the last logged scene, and a scene cut by a kill is redone (it is
 deterministic). The COCO files `annotations/<part>.json` are written from the log at the end of
 every run; `dataset.json` records the objects, seed, config, commit and package versions. Besides
@@ -51,7 +53,7 @@ from ssargsim.sim.scenario import Scenario
 from ssargsim.sim.scenes import Scene, build_cell, generate_scene
 
 OBJECT_SETS = ("pool", "similar", "unknown", "adversarial")
-ARRANGEMENTS = ("adjacent", "stacked", "mixed")
+ARRANGEMENTS = ("adjacent", "stacked", "heaped", "mixed")
 
 
 @dataclass(frozen=True)
@@ -95,20 +97,24 @@ def segmentation_scene(
     config: SegmentationDataConfig = SegmentationDataConfig(), cell_config: CellConfig = CellConfig(),
 ) -> tuple[Scene, Capture]:
     """Scene `scene` of a data set: the settled pile drawn from `names` (arrangement adjacent,
-    stacked or mixed), with its seeded appearance, and its capture. SceneGenerationError when the
-    pile generator cannot build it."""
+    stacked, heaped or mixed), with its seeded appearance, and its capture. SceneGenerationError
+    when the pile generator cannot build it."""
     if arrangement not in ARRANGEMENTS:
         raise ConfigError(f"--arrangement {arrangement!r}: use one of {ARRANGEMENTS}")
     if not names:
         raise InputError("no objects to draw scenes from")
     rng = seeding.rng(Stream.SEGMENTATION_DATA, seed, scene, 0)
-    stacked = arrangement == "stacked" or (arrangement == "mixed" and rng.uniform() < config.stacked_probability)
+    stacked = arrangement in ("stacked", "heaped") or (
+        arrangement == "mixed" and rng.uniform() < config.stacked_probability
+    )
     low, high = max(config.min_objects, 2 if stacked else 1), min(config.max_objects, len(names))
     count = int(rng.integers(low, high + 1)) if low <= high else high
+    stacked = stacked and count >= 2
     scenario = Scenario(
         name=f"segmentation-data-{scene}", source="ssargsim.datasets.segmentation_dataset",
-        arrangement="stacked" if stacked and count >= 2 else "adjacent", counts=(count,), rounds=1,
+        arrangement="stacked" if stacked else "adjacent", counts=(count,), rounds=1,
         seed=int(rng.integers(2**31)), objects=tuple(names),
+        stacking="heap" if stacked and arrangement == "heaped" else "layer",
     )
     generated = generate_scene(scenario, 0, library, cell_config=cell_config, config=config.generation)
     cell = build_cell(generated, library, cell_config)
