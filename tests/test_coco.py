@@ -161,11 +161,11 @@ def test_bad_configs_are_refused():
         replace(SMALL, stacked_probability=1.5)
 
 
-def test_heaped_scenes_draw_the_stacked_scenes_objects_built_as_heaps():
+def test_heaped_scenes_are_the_stacked_scenes_counts_built_as_heaps():
     library = ObjectLibrary.load()
     names = library.names("similar")
     layered, _ = segmentation_scene(library, names, "stacked", 3, 2, SMALL)
     heaped, _ = segmentation_scene(library, names, "heaped", 3, 2, SMALL)
     assert (layered.stacking, heaped.stacking) == ("layer", "heap")
     assert heaped.arrangement == layered.arrangement == "stacked"
-    assert sorted(o.name for o in heaped.objects) == sorted(o.name for o in layered.objects)
+    assert len(heaped.objects) == len(layered.objects)

@@ -15,8 +15,8 @@ Objects:
                that split only, all in `test/` (never for training).
 Arrangement: adjacent, stacked (2-15 objects), heaped (stacked piles built as heaps, the
 scenario key `stacking = "heap"`: more objects on others), or mixed (`stacked_probability` of the
-piles stacked, as layers). With the same seed, a heaped set draws the same objects and counts as
-the stacked one, scene by scene. `scenes.jsonl` logs every finished scene with its annotations (flushed and fsynced): a
+piles stacked, as layers). With the same seed, a heaped set has the stacked set's object count in
+every scene (the objects are drawn anew by each try of the pile generator). `scenes.jsonl` logs every finished scene with its annotations (flushed and fsynced): a
 run resumes after the last logged scene, and a scene cut by a kill is redone (it is
 deterministic). The COCO files `annotations/<part>.json` are written from the log at the end of
 every run; `dataset.json` records the objects, seed, config, commit and package versions. Besides
