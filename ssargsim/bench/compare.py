@@ -53,11 +53,10 @@ def pooled_run(runs: Sequence[Run]) -> Run:
     seen: dict[tuple[str, int, int], Path] = {}
     for run in runs:
         for r in run.rounds:
-            key = (r.scenario, r.round, r.seed)
-            if key in seen:
-                raise ConfigError(f"{r.scenario} round {r.round} (seed {r.seed}) is in both {seen[key]} and "
+            if r.scene_key in seen:
+                raise ConfigError(f"{r.scenario} round {r.round} (seed {r.seed}) is in both {seen[r.scene_key]} and "
                                   f"{run.path}: pool runs made on other seeds, each once")
-            seen[key] = run.path
+            seen[r.scene_key] = run.path
     planners = sorted({run.planner for run in runs})
     return Run(Path(" + ".join(str(run.path) for run in runs)), "+".join(planners),
                tuple(r for run in runs for r in run.rounds))
@@ -65,10 +64,10 @@ def pooled_run(runs: Sequence[Run]) -> Run:
 
 def _pairs(a: Run, b: Run) -> tuple[list[RoundRecord], list[RoundRecord], int]:
     """The rounds of a and b on the same scenes (same order), and how many rounds were unpaired."""
-    theirs = {(r.scenario, r.round, r.seed): r for r in b.rounds}
+    theirs = {r.scene_key: r for r in b.rounds}
     mine, other = [], []
     for r in a.rounds:
-        match = theirs.get((r.scenario, r.round, r.seed))
+        match = theirs.get(r.scene_key)
         if match is None:
             continue
         if match.objects != r.objects:

@@ -155,6 +155,11 @@ class RoundRecord:
     def key(self) -> tuple[str, int]:
         return self.scenario, self.round
 
+    @property
+    def scene_key(self) -> tuple[str, int, int]:
+        """(group, round, seed): the scene the round ran on, the same in every run that ran it."""
+        return self.scenario, self.round, self.seed
+
     def to_json(self) -> str:
         return json.dumps(asdict(self))
 

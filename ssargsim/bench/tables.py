@@ -277,8 +277,8 @@ def paired_difference(with_rounds: Sequence[RoundRecord], without_rounds: Sequen
     """C_R with minus C_R without over the same scenes, and its 95 % paired cluster-bootstrap
     interval (rounds resampled together, each arm's ratio of sums recomputed). Rounds pair by group,
     round index and seed, so rounds pooled from several seed offsets pair with their own scenes."""
-    keyed = {(r.scenario, r.round, r.seed): r for r in without_rounds}
-    pairs = [(r, keyed[(r.scenario, r.round, r.seed)]) for r in with_rounds if (r.scenario, r.round, r.seed) in keyed]
+    keyed = {r.scene_key: r for r in without_rounds}
+    pairs = [(r, keyed[r.scene_key]) for r in with_rounds if r.scene_key in keyed]
     if not pairs:
         raise ConfigError("no round was run by both planners; run the ablation on the same groups and seeds")
     a = np.array([[r.successes, r.attempts] for r, _ in pairs], float)
@@ -331,7 +331,7 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
             f"{100 * paired['difference']:+.1f} points, 95 % paired cluster bootstrap [{100 * paired['ci95_low']:+.1f}, "
             f"{100 * paired['ci95_high']:+.1f}] over {paired['paired_rounds']} rounds. Paper (Sec. V-D): "
             f"{100 * PAPER_ABLATION['ss-argnet']:.1f} % with, {100 * PAPER_ABLATION['ss-argnet-no-cf']:.1f} % without.\n"
-            "\nThe last three columns are ground truth the harness records at each capture and no planner "
+            "\nColumns 7-9 are ground truth the harness records at each capture and no planner "
             "sees: the share of executed attempts aimed at the highest visible object, at a lower one, and at "
             "one with another object resting on it, each with its success rate (n/a for runs recorded before "
             "these fields). The last column is how stacked the piles were when their rounds began: the mean "

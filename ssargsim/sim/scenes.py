@@ -234,8 +234,9 @@ def _settled_view(cell: Cell, res: float, tolerance: float = 1e-4) -> "_TopView"
         for normals, offsets, vertices in _hull_planes(tuple(cell.objects[k].asset.hull_meshes)):
             n = normals @ rotation.T
             d = offsets + n @ position
-            lo = np.maximum(np.floor(((vertices @ rotation.T + position)[:, :2].min(axis=0) - view.origin) / res), 0)
-            hi = np.ceil(((vertices @ rotation.T + position)[:, :2].max(axis=0) - view.origin) / res) + 1
+            world_xy = (vertices @ rotation.T + position)[:, :2]
+            lo = np.maximum(np.floor((world_xy.min(axis=0) - view.origin) / res), 0)
+            hi = np.ceil((world_xy.max(axis=0) - view.origin) / res) + 1
             hi = np.minimum(hi, [view.shape[1], view.shape[0]])
             if np.any(hi <= lo):
                 continue  # the piece lies outside the workspace
@@ -510,14 +511,14 @@ def _left_workspace(cell: Cell) -> str:
 
 def _check(cell: Cell, arrangement: str, config: GenerationConfig) -> tuple[str | None, dict]:
     """Why a settled try is rejected (None if accepted), and its statistics."""
-    poses = cell.object_poses()
     left = _left_workspace(cell)
     if left:
         return left, {}
+    n = len(cell.objects)
     on_table, below, _ = contact_graph(cell)
     stacked = sum(1 for k in below if below[k])
     carrying = len(set().union(*below.values()))
-    stats = {"resting_on_others": stacked, "fraction_on_others": stacked / len(poses), "on_table": int(on_table.sum()),
+    stats = {"resting_on_others": stacked, "fraction_on_others": stacked / n, "on_table": int(on_table.sum()),
              "carrying_others": carrying}
     if arrangement == "adjacent":
         nearest = neighbour_distances(cell, distmax=0.05)
@@ -525,12 +526,12 @@ def _check(cell: Cell, arrangement: str, config: GenerationConfig) -> tuple[str 
         stats |= {"max_neighbour_distance_m": float(nearest.max()) if len(nearest) > 1 else 0.0, "max_overlap": overlap}
         if not on_table.all():
             return "an object is not on the table", stats
-        if len(poses) > 1 and nearest.max() > config.neighbour_distance:
+        if n > 1 and nearest.max() > config.neighbour_distance:
             return f"an object has no neighbour within {config.neighbour_distance} m", stats
         if overlap > config.overlap_tolerance:
             return "two objects overlap in the top view", stats
-    elif stacked / len(poses) < config.stacked_fraction:
-        return f"only {stacked} of {len(poses)} objects rest on others", stats
+    elif stacked / n < config.stacked_fraction:
+        return f"only {stacked} of {n} objects rest on others", stats
     return None, stats
 
 
