@@ -82,6 +82,33 @@ def test_without_the_strategy_the_global_quality_maximum_goes_first():
     assert [g.quality for g in grasps] == sorted((g.quality for g in grasps), reverse=True)
 
 
+class _LeftNet(nn.Module):
+    """Quality falling from 0.9 at the view's left edge to 0.4 at its right; angle 0; width 30 px."""
+
+    def forward(self, images: torch.Tensor) -> GraspMaps:
+        ramp = torch.linspace(0.9, 0.4, images.shape[-1]).expand_as(images).contiguous()
+        return GraspMaps(ramp, torch.ones_like(images), torch.zeros_like(images), torch.full_like(images, 0.2))
+
+
+def test_a_height_band_trades_the_highest_target_for_a_better_grasp_within_it():
+    frame, masks = _frame()  # the boxes' tops lie 50 mm apart; the lower one, on the left, scores higher
+    network, fingers = GraspNetwork(_LeftNet(), ArgNetConfig(), 64, "stereo", 0, 0), Fingers(lambda gap: 0.02)
+    strict = plan_cascade(frame, masks, network, CascadeConfig(), fingers)
+    narrow = plan_cascade(frame, masks, network, CascadeConfig(height_band=0.04), fingers)
+    assert [g.info["mask_index"] for g in narrow] == [g.info["mask_index"] for g in strict]
+    assert strict[0].info["mask_index"] == 1
+    wide = plan_cascade(frame, masks, network, CascadeConfig(height_band=0.06), fingers)
+    assert wide[0].info["mask_index"] == 0  # one layer: the best grasp of both boxes
+    assert [g.quality for g in wide] == sorted((g.quality for g in wide), reverse=True)
+    on_low = np.array(wide[0].info["surface_point"])  # failed twice: the low box goes to a layer of its own, last
+    given_up = plan_cascade(frame, masks, network, CascadeConfig(height_band=0.06), fingers, misses=[on_low] * 2)
+    assert given_up[0].info["mask_index"] == 1 and given_up[-1].info["mask_index"] == 0
+    with pytest.raises(ConfigError, match="height_band"):
+        CascadeConfig(height_band=-0.01)
+    with pytest.raises(ConfigError, match="collision_free"):
+        CascadeConfig(height_band=0.02, collision_free=False)
+
+
 def test_fixed_width_opens_fully_and_timing_adds_up():
     frame, masks = _frame()
     grasps = plan_cascade(frame, masks, _network(), CascadeConfig(fixed_width=True), segmentation_s=0.25)

@@ -75,6 +75,37 @@ def test_with_a_contact_slack_the_tips_clear_the_table_only_down_to_the_contact_
         PoseConfig(contact_slack=-0.01)
 
 
+def _box_on_a_slab() -> tuple[np.ndarray, np.ndarray]:
+    """A 41 x 41 px box, top at 90 mm, on a slab whose top is at 50 mm, and the box's mask."""
+    depth = _plane(0.05)
+    mask = np.zeros(depth.shape, bool)
+    mask[60:101, 80:121] = True
+    depth[mask] = 0.5 - 0.09
+    return depth, mask
+
+
+def test_a_support_clearance_keeps_the_fingertips_off_what_the_target_rests_on():
+    depth, mask = _box_on_a_slab()
+    plain = grasp_pose([100.0, 80.0], 0.0, 60.0, depth, K, T_BASE_CAMERA, fingers=REACH_20MM, target_mask=mask)
+    assert plain.position[2] == pytest.approx(0.09 - 0.025)  # tips at 45 mm: 5 mm into the slab
+    config = PoseConfig(support_clearance=0.002)
+    held = grasp_pose([100.0, 80.0], 0.0, 60.0, depth, K, T_BASE_CAMERA, config, fingers=REACH_20MM, target_mask=mask)
+    assert held.position[2] == pytest.approx(0.05 + 0.002 + 0.02)  # tips 2 mm above the slab
+    short = np.zeros_like(mask)
+    short[63:98, 83:118] = True  # a mask 3 px short of the box's edge: its top is not taken for a support
+    assert grasp_pose([100.0, 80.0], 0.0, 60.0, depth, K, T_BASE_CAMERA, config, fingers=REACH_20MM,
+                      target_mask=short).position[2] == pytest.approx(0.072)
+    beside = depth.copy()
+    beside[:, :80], beside[:, 121:] = 0.5, 0.5  # the table beside the box, not a slab: only the table floor
+    assert grasp_pose([100.0, 80.0], 0.0, 60.0, beside, K, T_BASE_CAMERA, config, fingers=REACH_20MM,
+                      target_mask=mask).position[2] == pytest.approx(0.065)
+    across = grasp_pose([100.0, 80.0], math.pi / 2, 60.0, depth, K, T_BASE_CAMERA, config, fingers=REACH_20MM,
+                        target_mask=mask)
+    assert across.position[2] == pytest.approx(0.072)  # closing along v: the same slab under the fingers
+    with pytest.raises(ConfigError, match="support_clearance"):
+        PoseConfig(support_clearance=-0.001)
+
+
 def test_the_image_angle_sets_the_closing_axis():
     grasp = grasp_pose([100.0, 80.0], math.pi / 2, 40.0, _plane(0.05), K, T_BASE_CAMERA)
     # Image +v is camera +y, which is base -y.

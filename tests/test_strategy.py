@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ssargsim.errors import InputError
-from ssargsim.planning.strategy import highest_first, misses_near, object_heights, outside_workspace
+from ssargsim.planning.strategy import height_layers, highest_first, misses_near, object_heights, outside_workspace
 
 
 def _scene() -> tuple[np.ndarray, np.ndarray]:
@@ -31,6 +31,17 @@ def test_the_highest_goes_first_and_given_up_objects_last():
     heights = {1: 0.03, 2: 0.08, 3: 0.05}
     assert highest_first(heights) == [2, 3, 1]
     assert highest_first(heights, {2: 2, 3: 1}, give_up_after=2) == [3, 1, 2]
+
+
+def test_height_layers_hold_the_objects_within_the_band_below_the_highest_left():
+    heights = {1: 0.100, 2: 0.085, 3: 0.079, 4: 0.060, 5: 0.200}
+    assert height_layers(heights, 0.02) == [[5], [1, 2], [3, 4]]  # 3 is 21 mm below 1: the next layer
+    assert height_layers(heights, 0.0) == [[5], [1], [2], [3], [4]]
+    assert height_layers(heights, 1.0) == [[5, 1, 2, 3, 4]]
+    assert height_layers(heights, 1.0, {5: 2, 4: 3}, give_up_after=2) == [[1, 2, 3], [5, 4]]  # given up: last
+    assert height_layers({}, 0.02) == []
+    with pytest.raises(InputError, match="band"):
+        height_layers(heights, -0.01)
 
 
 def test_failures_count_for_the_objects_near_their_surface_points():

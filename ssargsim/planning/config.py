@@ -100,6 +100,23 @@ class PoseConfig:
     table_height: float | None = 0.0
     """The table top's z in the base frame (m; the cell's is 0); None: no table is known (a frame
     planned in the camera's frame), the fingertips are not kept off one."""
+    support_clearance: float | None = None
+    """With the target's mask (a variant, not the paper's): the fingertips also stay this far (m)
+    above the highest surface outside the mask under the fingers' paths, the two strips one pad
+    wide from the open fingers' outer faces to where they meet the target (the width less
+    `contact_slack`, or closed); a neighbour, or the object the target rests on, then stops the
+    fingers instead of being pinched with it. None: only the table (as the paper)."""
+    support_pinch: float = 0.01
+    """With `support_clearance`: surfaces less than this (m) below the grasp point are taken for
+    the target itself (a mask short of its edge), not for a support, so the fingertips always
+    reach at least this far below it."""
+    support_margin: float = 0.0
+    """With `support_clearance`: pixels within this distance (m) of the target's mask are not
+    counted (the target's own sides beyond a mask short of its edge)."""
+    pad_width: float = AntipodalConfig.pad_width
+    """The fingers' width across the closing direction (m; the labeller's, `AntipodalConfig`)."""
+    finger_thickness: float = AntipodalConfig.finger_thickness
+    """A finger's thickness along the closing direction, outside its pad (m)."""
 
     def __post_init__(self) -> None:
         if self.table_height is not None and not isinstance(self.table_height, (int, float)):
@@ -116,6 +133,12 @@ class PoseConfig:
             raise ConfigError(f"PoseConfig.contact_slack = {self.contact_slack!r}; give metres >= 0 or None")
         if not self.normal_radius > 0.0 or self.grasp_depth < 0.0 or self.table_clearance < 0.0:
             raise ConfigError(f"PoseConfig: normal_radius > 0 and grasp_depth, table_clearance >= 0 m; got {self}")
+        if self.support_clearance is not None and not (
+                isinstance(self.support_clearance, (int, float)) and self.support_clearance >= 0.0):
+            raise ConfigError(f"PoseConfig.support_clearance = {self.support_clearance!r}; give metres >= 0 or None")
+        if not (self.pad_width > 0.0 and self.finger_thickness > 0.0 and self.support_pinch >= 0.0
+                and self.support_margin >= 0.0):
+            raise ConfigError(f"PoseConfig: pad_width, finger_thickness > 0 and support_pinch, support_margin >= 0 m; got {self}")
         if not 0.0 <= self.max_tilt <= np.pi / 2:
             raise ConfigError(f"PoseConfig.max_tilt = {self.max_tilt}; it must be in [0, pi/2] rad")
 
@@ -193,6 +216,12 @@ class CascadeConfig:
     collision_free: bool = True
     """The collision-free strategy: targets in height order, the highest first (Sec. V-D). False:
     every target at once and the global maximum of quality (the paper's ablation)."""
+    height_band: float | None = None
+    """With the strategy, height traded against grasp quality (a variant, not the paper's): the
+    targets within this height (m) below the highest one left form its layer (`strategy.
+    height_layers`); every target of a layer goes to the network and the layer's grasps are ranked
+    by quality, before any grasp of the next layer. None: strictly the highest target first, as
+    the paper; a band taller than the pile leaves only the given-up targets' order, as the ablation."""
     fixed_width: bool = False
     """Open the gripper fully instead of to the predicted width (ablation)."""
     pose: PoseConfig = field(default_factory=PoseConfig)
@@ -269,6 +298,13 @@ class CascadeConfig:
         if self.workspace_margin is not None and not (
                 isinstance(self.workspace_margin, (int, float)) and self.workspace_margin >= 0.0):
             raise ConfigError(f"CascadeConfig.workspace_margin = {self.workspace_margin!r}; give metres >= 0 or None")
+        if self.height_band is not None and not (
+                isinstance(self.height_band, (int, float)) and not isinstance(self.height_band, bool)
+                and self.height_band >= 0.0):
+            raise ConfigError(f"CascadeConfig.height_band = {self.height_band!r}; give metres >= 0 or None")
+        if self.height_band is not None and not self.collision_free:
+            raise ConfigError("CascadeConfig.height_band needs collision_free=True (it groups the strategy's "
+                              "height order); set height_band=None for the ablation")
         if self.mask_overlap is not None and not 0.0 < self.mask_overlap < 1.0:
             raise ConfigError(f"CascadeConfig.mask_overlap = {self.mask_overlap!r}; give a fraction in (0, 1) or None")
         for name in ("max_targets", "max_grasps", "min_mask_pixels", "height_stride"):

@@ -18,7 +18,9 @@ over the whole closing motion: from the opening the executor opens to (`Fingers`
 the 2F-85's tips sweep forward (11 mm beyond the TCP open, 23 mm closed) while their lateral
 offset, which a tilted approach turns into height, shrinks. With `contact_slack` (a variant) the
 sweep that must clear the table ends where the fingers meet the target, the predicted width less
-the slack: a thin object is then pinched near its base instead of at its top edge.
+the slack: a thin object is then pinched near its base instead of at its top edge. With
+`support_clearance` (a variant) the tips also clear whatever the depth shows outside the target's
+mask under the fingers' paths (`support_top`): the object the target rests on, or a neighbour.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ssargsim.errors import GeometryError, InputError
@@ -131,15 +134,51 @@ def grasp_pose(
     rotation = gripper_rotation(approach, end_a - end_b)
     width = float(np.clip(np.linalg.norm(end_a - end_b), config.min_width, GRIPPER_MAX_WIDTH))
     tcp = centre + approach * config.grasp_depth
-    if config.table_height is not None:
-        contact = 0.0 if config.contact_slack is None else max(width - config.contact_slack, 0.0)
+    contact = 0.0 if config.contact_slack is None else max(width - config.contact_slack, 0.0)
+    floors = [] if config.table_height is None else [config.table_height + config.table_clearance]
+    if config.support_clearance is not None and target_mask is not None:
+        opening = min(width + (0.0 if fingers is None else fingers.opening_margin), GRIPPER_MAX_WIDTH)
+        support = support_top(depth, K, T_base_camera, centre_uv, angle, z, contact / 2.0,
+                              opening / 2.0 + config.finger_thickness, config.pad_width, target_mask,
+                              below=centre[2] - config.support_pinch, margin=config.support_margin)
+        if support is not None:
+            floors.append(support + config.support_clearance)
+    if floors:
         lowest = tcp[2] if fingers is None else fingers.lowest_tip(tcp, rotation, width, contact)
-        floor = config.table_height + config.table_clearance
-        if lowest < floor:  # back off along the approach until the tips clear the table
+        floor = max(floors)
+        if lowest < floor:  # back off along the approach until the tips clear the table (and support)
             tcp = tcp - approach * (floor - lowest) / max(1e-3, -approach[2])
     return Grasp.from_pose(tcp, rotation, width, quality=float(quality), target=target,  # Eq. 15
                            info={"surface_point": [float(c) for c in centre], "centre_uv": [float(c) for c in centre_uv],
                                  "angle_image": float(angle)})
+
+
+def support_top(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, centre_uv: np.ndarray, angle: float,
+                z: float, inner: float, outer: float, pad_width: float, mask: np.ndarray, below: float,
+                margin: float = 0.0, step: float = 0.002) -> float | None:
+    """The highest base-frame z (m), under `below` (m), of the valid depth pixels farther than
+    `margin` (m) outside `mask` (H, W bool) under the fingers' paths: on both sides of the centre
+    (frame px), along the image angle `angle` (rad, from +u towards +v) from `inner` to `outer` (m)
+    and `pad_width` (m) across, scaled at the centre's depth `z` (m), sampled every `step` (m).
+    None when no such pixel is seen."""
+    along = np.arange(inner, outer + 1e-9, step)
+    across = np.arange(-pad_width / 2.0, pad_width / 2.0 + 1e-9, step)
+    a, c = (g.ravel() for g in np.meshgrid(np.concatenate([along, -along]), across))
+    u = np.rint(centre_uv[0] + (a * np.cos(angle) - c * np.sin(angle)) * K[0, 0] / z).astype(int)
+    v = np.rint(centre_uv[1] + (a * np.sin(angle) + c * np.cos(angle)) * K[1, 1] / z).astype(int)
+    h, w = depth.shape
+    inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    u, v = u[inside], v[inside]
+    radius = int(round(margin * K[0, 0] / z))
+    if radius > 0:
+        mask = cv2.dilate(mask.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)) > 0
+    seen = (depth[v, u] > 0) & ~mask[v, u]
+    if not seen.any():
+        return None
+    heights = transform_points(T_base_camera, backproject(np.stack([u[seen], v[seen]], axis=1),
+                                                          depth[v[seen], u[seen]], K))[:, 2]
+    heights = heights[heights < below]
+    return float(heights.max()) if len(heights) else None
 
 
 def _shifted(K: np.ndarray, left: int, top: int) -> np.ndarray:

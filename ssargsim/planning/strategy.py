@@ -3,7 +3,9 @@
 In a stacked pile the object on top is the one whose grasp disturbs nothing beneath it, so the
 objects are ordered by height, the highest first: an object's height is the 95th percentile of
 the base-frame z (metres, table top at 0) of its visible points. An object a planner has already
-failed on `give_up_after` times goes to the back of the order. (The other two parts of the
+failed on `give_up_after` times goes to the back of the order. A variant, not the paper's, trades
+height against grasp quality: `height_layers` groups the order into layers, each the highest
+object left and those within a height band below it, among which a planner takes the best grasp. (The other two parts of the
 strategy, keeping the grasp inside the target's mask and closing to the predicted width rather
 than the full stroke, are each planner's to apply: they depend on how it finds grasps.) A planner
 that does not know object ids counts its failures by place: `misses_near` counts the failed
@@ -90,3 +92,24 @@ def highest_first(heights: Mapping[int, float], failures: Mapping[int, int] | No
         return given_up, -heights[object_id]
 
     return sorted(heights, key=key)
+
+
+def height_layers(heights: Mapping[int, float], band: float, failures: Mapping[int, int] | None = None,
+                  give_up_after: int | None = None) -> list[list[int]]:
+    """Object ids in layers, the highest layer first, each in height order: a layer is the highest
+    object left and every object less than or equal to `band` (m) below it. The objects failed on
+    at least `give_up_after` times form layers of their own after the others. band 0 gives one
+    object per layer (at equal heights, several): `highest_first` in layers."""
+    if not band >= 0.0:
+        raise InputError(f"height band {band!r}: give metres >= 0")
+    failures = failures or {}
+    layers: list[list[int]] = []
+    given_up_before = None
+    for object_id in highest_first(heights, failures, give_up_after):
+        given_up = give_up_after is not None and failures.get(object_id, 0) >= give_up_after
+        if layers and given_up == given_up_before and heights[layers[-1][0]] - heights[object_id] <= band:
+            layers[-1].append(object_id)
+        else:
+            layers.append([object_id])
+        given_up_before = given_up
+    return layers

@@ -3,8 +3,9 @@
 One planning cycle on an RGB-D frame (robust depth, Eq. 1):
   1. segmentation: one mask per object (`ssargsim.planning.ssargnet.segmenter`);
   2. the collision-free strategy (Sec. V-D, `ssargsim.planning.strategy`): the objects ordered
-     by height, the highest first (or, without it, every object at once); with
-     `workspace_margin` (a variant), none pushed off the workspace;
+     by height, the highest first (or, without it, every object at once); with `height_band` (a
+     variant), in layers, the best grasp of the highest layer first; with `workspace_margin` (a
+     variant), none pushed off the workspace;
   3. separation: Algorithm 1 on each target's mask, in the 240 x 240 workspace view (or the view
      around the target, for a network trained on the per-object view: its weights file says; with
      `follow_target`, a variant, the same square moved onto a target that has left it or lies
@@ -16,8 +17,9 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
   6. with `uncovered` (a variant), a frame whose masks gave no grasp is planned again on the
      above-table regions no mask covers (`ssargsim.planning.ssargnet.uncovered`).
 With `mask_overlap` (a variant), masks lying mostly inside masks before them are dropped first.
-With the strategy the grasps come target by target in height order; without it, all targets'
-grasps sorted by quality (the global maximum first: the paper's ablation). Every grasp carries
+With the strategy the grasps come target by target in height order (with `height_band`, layer
+by layer, each layer's sorted by quality); without it, all targets' grasps sorted by quality (the
+global maximum first: the paper's ablation). Every grasp carries
 `info["timing"]`: the seconds of each stage of the cycle and `response`, their sum (the paper's
 response time, from the captured frames to the 7-DoF grasp).
 """
@@ -41,7 +43,7 @@ from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.planning.ssargnet.uncovered import uncovered_targets
 from ssargsim.planning.ssargnet.verification import verify_in_view
 from ssargsim.planning.ssargnet.view import SquareView, following_view, object_view, workspace_view
-from ssargsim.planning.strategy import highest_first, misses_near, object_heights, outside_workspace
+from ssargsim.planning.strategy import height_layers, highest_first, misses_near, object_heights, outside_workspace
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
 
@@ -145,12 +147,18 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         heights = {t: h for t, h in heights.items() if t not in outside}
     failures = misses_near(points, labels[::stride, ::stride], heights, misses, config.miss_radius)
     given_up = {t for t, n in failures.items() if config.give_up_after is not None and n >= config.give_up_after}
-    order = (highest_first(heights, failures, config.give_up_after) if config.collision_free
-             else sorted(heights, key=lambda target: target in given_up))
+    if not config.collision_free:
+        layers = [sorted(heights, key=lambda target: target in given_up)]
+    elif config.height_band is None:
+        layers = [[target] for target in highest_first(heights, failures, config.give_up_after)]
+    else:
+        layers = height_layers(heights, config.height_band, failures, config.give_up_after)
+    order = [target for layer in layers for target in layer][: config.max_targets]
     view = base_view = frame_view(frame, network.size)
     timing["strategy"] += time.perf_counter() - start
     per_target: list[list[Grasp]] = []
-    for target in order[: config.max_targets]:
+    layer_of = {target: k for k, layer in enumerate(layers) for target in layer}
+    for target, next_target in zip(order, [*order[1:], None]):
         mask = masks[target - 1]
         clock = time.perf_counter()
         if network.view == "object":  # the network learnt a square around each target: feed it that
@@ -192,12 +200,16 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         if found:
             per_target.append(found)
         counted = [g for found in per_target for g in found if config.verify is None or g.info["verified"]]
-        if config.collision_free and len(counted) >= config.max_grasps:
+        layer_done = next_target is None or layer_of[next_target] != layer_of[target]
+        if config.collision_free and layer_done and len(counted) >= config.max_grasps:
             break
     grasps = [g for found in per_target for g in found]
     if not config.collision_free:  # the global maximum of quality over all targets (given-up ones last)
         given_up_masks = {int(kept[t - 1]) for t in given_up}
         grasps.sort(key=lambda g: (g.info["mask_index"] in given_up_masks, -g.quality))
+    elif config.height_band is not None:  # layer by layer, the best grasp of a layer first
+        layer_of_mask = {int(kept[t - 1]): k for t, k in layer_of.items()}
+        grasps.sort(key=lambda g: (layer_of_mask[g.info["mask_index"]], -g.quality))
     if config.verify is not None:  # a verified grasp on a lower target before an unverified one (stable)
         grasps.sort(key=lambda g: not g.info["verified"])
     return grasps

@@ -30,6 +30,9 @@
                            measured change at once
   ss-argnet-plus-balanced  `ss-argnet-plus` with the feasible grasps whose centre lies within 2 cm of the
                            target's centroid across the jaws first (`VerifyConfig.balance_m`)
+  ss-argnet-plus-support   `ss-argnet-plus` with the fingertips kept 2 mm above what the depth shows
+                           under the fingers' paths beyond 6 mm of the target's mask (the object it
+                           rests on, a neighbour: `PoseConfig.support_clearance`, `support_margin`)
   ss-argnet-plus-nms       `ss-argnet-plus` without the masks lying more than half inside better-scoring
                            ones (`CascadeConfig.mask_overlap`: duplicates and fragments of one object)
   ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
@@ -178,6 +181,8 @@ _PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
 PlusBalancedPlanner = register_planner("ss-argnet-plus-balanced")(
     _ss_argnet(replace(_PLUS, verify=replace(_PLUS.verify, balance_m=0.02))))
+PlusSupportPlanner = register_planner("ss-argnet-plus-support")(
+    _ss_argnet(replace(_PLUS, pose=replace(_PLUS.pose, support_clearance=0.002, support_margin=0.006))))
 PlusDistinctMasksPlanner = register_planner("ss-argnet-plus-nms")(_ss_argnet(replace(_PLUS, mask_overlap=0.5)))
 PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
 PlusRGBDPlanner = register_planner("ss-argnet-plus-rgbd")(_ss_argnet(_PLUS, segmentation="ssnet_rgbd"))
