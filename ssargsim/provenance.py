@@ -46,11 +46,28 @@ def cpu_model() -> str | None:
     return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), None)
 
 
+_VECTOR_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512_vnni", "avx512_bf16", "amx_bf16", "asimd", "sve")
+
+
+def cpu_vector_extensions() -> list[str] | None:
+    """The vector instruction sets among `_VECTOR_FLAGS` the CPU reports (Linux: /proc/cpuinfo),
+    None where it cannot be read. A virtual machine's model name ("AMD EPYC") need not tell which
+    vector kernels run, and network outputs and physics can differ in the last bits with them: for
+    one seed, settled piles and grasps can then differ between hosts."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return None
+    flags = next((line.split(":", 1)[1].split() for line in lines if line.split(":", 1)[0].strip() in ("flags", "Features")), None)
+    return None if flags is None else [flag for flag in _VECTOR_FLAGS if flag in flags]
+
+
 def provenance() -> dict:
     """Commit, package versions, Python and machine of this process."""
     return {
         "git": git_commit(),
         "versions": package_versions(),
         "python": platform.python_version(),
-        "machine": {"platform": platform.platform(), "processor": platform.machine(), "cpu": cpu_model()},
+        "machine": {"platform": platform.platform(), "processor": platform.machine(), "cpu": cpu_model(),
+                    "vector_extensions": cpu_vector_extensions()},
     }

@@ -330,4 +330,5 @@ def test_a_run_records_the_cpu_and_package_versions(reference):
     out, _ = reference
     recorded = json.loads((out / "run.json").read_text())
     assert "cpu" in recorded["machine"]  # outputs of networks differ in the last bits between CPUs
+    assert "vector_extensions" in recorded["machine"]  # and between CPUs of one model name
     assert recorded["versions"]["mujoco"]  # and settled poses between physics versions

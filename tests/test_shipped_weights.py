@@ -41,7 +41,9 @@ def test_shipped_weights_reproduce_the_stored_prediction(name):
     model, view = MODEL_AND_VIEW.get(name, (name, "workspace"))
     assert network.name == model and network.view == view and network.size == 240
     now = _reference_module().reference(np.load(REFERENCE / "input_depth.npy"), name)
-    np.testing.assert_allclose(now["sums"], stored[name]["sums"], rtol=1e-4, atol=1e-2)
+    # map sums over 240 x 240 px: 0.1 is 2e-6 a pixel, what other CPUs' vector kernels differ by
+    # (grconvnet's angle map on an AVX2-only host: 0.028)
+    np.testing.assert_allclose(now["sums"], stored[name]["sums"], rtol=1e-4, atol=0.1)
     np.testing.assert_allclose(now["maxima"], stored[name]["maxima"], rtol=1e-4, atol=1e-4)
     for key, values in stored[name]["grasps"].items():
         np.testing.assert_allclose(now["grasps"][key], values, rtol=1e-4, atol=1e-4, err_msg=key)
