@@ -107,6 +107,8 @@ def test_a_height_band_trades_the_highest_target_for_a_better_grasp_within_it():
         CascadeConfig(height_band=-0.01)
     with pytest.raises(ConfigError, match="collision_free"):
         CascadeConfig(height_band=0.02, collision_free=False)
+    with pytest.raises(ConfigError, match="support_on_masks"):
+        CascadeConfig(support_on_masks=1)
 
 
 def test_fixed_width_opens_fully_and_timing_adds_up():

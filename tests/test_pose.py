@@ -102,6 +102,13 @@ def test_a_support_clearance_keeps_the_fingertips_off_what_the_target_rests_on()
     across = grasp_pose([100.0, 80.0], math.pi / 2, 60.0, depth, K, T_BASE_CAMERA, config, fingers=REACH_20MM,
                         target_mask=mask)
     assert across.position[2] == pytest.approx(0.072)  # closing along v: the same slab under the fingers
+    slab_only = ~mask
+    slab_only[:, :40] = False  # only some of the slab counts (e.g. another object's mask): still under the fingers
+    assert grasp_pose([100.0, 80.0], 0.0, 60.0, depth, K, T_BASE_CAMERA, config, fingers=REACH_20MM, target_mask=mask,
+                      support_mask=slab_only).position[2] == pytest.approx(0.072)
+    nothing = np.zeros_like(mask)  # no pixel may hold the fingers up: only the table counts
+    assert grasp_pose([100.0, 80.0], 0.0, 60.0, depth, K, T_BASE_CAMERA, config, fingers=REACH_20MM, target_mask=mask,
+                      support_mask=nothing).position[2] == pytest.approx(0.065)
     with pytest.raises(ConfigError, match="support_clearance"):
         PoseConfig(support_clearance=-0.001)
 

@@ -222,6 +222,10 @@ class CascadeConfig:
     height_layers`); every target of a layer goes to the network and the layer's grasps are ranked
     by quality, before any grasp of the next layer. None: strictly the highest target first, as
     the paper; a band taller than the pile leaves only the given-up targets' order, as the ablation."""
+    support_on_masks: bool = False
+    """With `pose.support_clearance`: only the other masks' pixels count as what the fingers must
+    stay above (the segmented neighbours and the object the target rests on), not every pixel
+    outside the target's mask (a variant, not the paper's)."""
     fixed_width: bool = False
     """Open the gripper fully instead of to the predicted width (ablation)."""
     pose: PoseConfig = field(default_factory=PoseConfig)
@@ -285,7 +289,7 @@ class CascadeConfig:
     def __post_init__(self) -> None:
         if isinstance(self.score_threshold, bool) or not 0.0 <= self.score_threshold <= 1.0:
             raise ConfigError(f"CascadeConfig.score_threshold = {self.score_threshold!r}; it must be in [0, 1]")
-        for name in ("collision_free", "fixed_width", "normal_on_target", "follow_target"):
+        for name in ("collision_free", "fixed_width", "normal_on_target", "follow_target", "support_on_masks"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"CascadeConfig.{name} = {getattr(self, name)!r}; it must be True or False")
         if self.give_up_after is not None and (isinstance(self.give_up_after, bool) or not isinstance(self.give_up_after, int)

@@ -107,12 +107,15 @@ def grasp_pose(
     centre_uv: np.ndarray, angle: float, opening_px: float, depth: np.ndarray, K: np.ndarray,
     T_base_camera: np.ndarray, config: PoseConfig = PoseConfig(), fingers: Fingers | None = None,
     quality: float = 1.0, target: int | None = None, target_mask: np.ndarray | None = None,
+    support_mask: np.ndarray | None = None,
 ) -> Grasp:
     """The 7-DoF grasp (base frame, metres, radians) of an image grasp on a depth image (m).
 
     `fingers` keeps the fingertips off the table (None: the TCP itself is kept above it).
     `target_mask` (H, W bool, the depth image's shape) restricts the normal's points to the
-    target's pixels.
+    target's pixels. With `config.support_clearance`, `support_mask` (H, W bool) holds the pixels
+    that may hold up or block the fingers (e.g. the other objects' masks); None: every pixel
+    outside the target's mask.
     """
     centre_uv = np.asarray(centre_uv, dtype=float).reshape(2)
     z = centre_depth(depth, centre_uv, config.depth_window)
@@ -140,7 +143,8 @@ def grasp_pose(
         opening = min(width + (0.0 if fingers is None else fingers.opening_margin), GRIPPER_MAX_WIDTH)
         support = support_top(depth, K, T_base_camera, centre_uv, angle, z, contact / 2.0,
                               opening / 2.0 + config.finger_thickness, config.pad_width, target_mask,
-                              below=centre[2] - config.support_pinch, margin=config.support_margin)
+                              below=centre[2] - config.support_pinch, margin=config.support_margin,
+                              candidates=support_mask)
         if support is not None:
             floors.append(support + config.support_clearance)
     if floors:
@@ -155,9 +159,10 @@ def grasp_pose(
 
 def support_top(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, centre_uv: np.ndarray, angle: float,
                 z: float, inner: float, outer: float, pad_width: float, mask: np.ndarray, below: float,
-                margin: float = 0.0, step: float = 0.002) -> float | None:
+                margin: float = 0.0, candidates: np.ndarray | None = None, step: float = 0.002) -> float | None:
     """The highest base-frame z (m), under `below` (m), of the valid depth pixels farther than
-    `margin` (m) outside `mask` (H, W bool) under the fingers' paths: on both sides of the centre
+    `margin` (m) outside `mask` (H, W bool), and among `candidates` (H, W bool) if given, under
+    the fingers' paths: on both sides of the centre
     (frame px), along the image angle `angle` (rad, from +u towards +v) from `inner` to `outer` (m)
     and `pad_width` (m) across, scaled at the centre's depth `z` (m), sampled every `step` (m).
     None when no such pixel is seen."""
@@ -172,7 +177,7 @@ def support_top(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, cen
     radius = int(round(margin * K[0, 0] / z))
     if radius > 0:
         mask = cv2.dilate(mask.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)) > 0
-    seen = (depth[v, u] > 0) & ~mask[v, u]
+    seen = (depth[v, u] > 0) & ~mask[v, u] & (True if candidates is None else candidates[v, u])
     if not seen.any():
         return None
     heights = transform_points(T_base_camera, backproject(np.stack([u[seen], v[seen]], axis=1),

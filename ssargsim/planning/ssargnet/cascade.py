@@ -180,6 +180,7 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         timing["grasp"] += time.perf_counter() - clock
         clock = time.perf_counter()
         found = []
+        others = (labels > 0) & ~mask if config.support_on_masks else None  # the fingers' possible supports
         for row, col, angle, width, quality, ok in zip(peaks.rows, peaks.cols, peaks.angles, peaks.widths,
                                                        peaks.qualities, verified):
             centre = view.to_frame(np.array([[col, row]], dtype=float))[0]
@@ -187,7 +188,8 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
             try:
                 grasp = grasp_pose(centre, float(angle), float(width) * view.scale, frame.depth, frame.K,
                                    frame.T_base_camera, config.pose, fingers=fingers, quality=float(quality),
-                                   target_mask=mask if config.normal_on_target else None)
+                                   target_mask=mask if config.normal_on_target else None,
+                                   support_mask=others)
             except GeometryError:
                 continue  # no depth under the peak: the next peak
             if opening is not None:

@@ -33,6 +33,8 @@
   ss-argnet-plus-support   `ss-argnet-plus` with the fingertips kept 2 mm above what the depth shows
                            under the fingers' paths beyond 6 mm of the target's mask (the object it
                            rests on, a neighbour: `PoseConfig.support_clearance`, `support_margin`)
+  ss-argnet-plus-support-masks  the same, with only the other masks' pixels counted as what the fingers
+                           must stay above (SS-Net's neighbours: `CascadeConfig.support_on_masks`)
   ss-argnet-plus-nms       `ss-argnet-plus` without the masks lying more than half inside better-scoring
                            ones (`CascadeConfig.mask_overlap`: duplicates and fragments of one object)
   ss-argnet-plus-no-cf     `ss-argnet-plus` without the collision-free strategy (its ablation)
@@ -183,6 +185,9 @@ PlusBalancedPlanner = register_planner("ss-argnet-plus-balanced")(
     _ss_argnet(replace(_PLUS, verify=replace(_PLUS.verify, balance_m=0.02))))
 PlusSupportPlanner = register_planner("ss-argnet-plus-support")(
     _ss_argnet(replace(_PLUS, pose=replace(_PLUS.pose, support_clearance=0.002, support_margin=0.006))))
+PlusSupportMasksPlanner = register_planner("ss-argnet-plus-support-masks")(
+    _ss_argnet(replace(_PLUS, support_on_masks=True,
+                       pose=replace(_PLUS.pose, support_clearance=0.002, support_margin=0.006))))
 PlusDistinctMasksPlanner = register_planner("ss-argnet-plus-nms")(_ss_argnet(replace(_PLUS, mask_overlap=0.5)))
 PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
 PlusRGBDPlanner = register_planner("ss-argnet-plus-rgbd")(_ss_argnet(_PLUS, segmentation="ssnet_rgbd"))
