@@ -36,38 +36,46 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
-def cpu_model() -> str | None:
-    """The CPU's model name (Linux: /proc/cpuinfo), None where it cannot be read. Network outputs,
-    and so grasps, can differ in the last bits between CPU models (other vector kernels)."""
+def _cpuinfo() -> dict[str, str]:
+    """The first value of each field of /proc/cpuinfo (Linux); empty where it cannot be read."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
-        return None
-    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), None)
+        return {}
+    fields: dict[str, str] = {}
+    for line in lines:
+        if ":" in line:
+            key, value = line.split(":", 1)
+            fields.setdefault(key.strip(), value.strip())
+    return fields
+
+
+def cpu_model(cpuinfo: dict[str, str] | None = None) -> str | None:
+    """The CPU's model name (Linux: /proc/cpuinfo), None where it cannot be read. Network outputs,
+    and so grasps, can differ in the last bits between CPU models (other vector kernels)."""
+    return (_cpuinfo() if cpuinfo is None else cpuinfo).get("model name")
 
 
 _VECTOR_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512_vnni", "avx512_bf16", "amx_bf16", "asimd", "sve")
 
 
-def cpu_vector_extensions() -> list[str] | None:
+def cpu_vector_extensions(cpuinfo: dict[str, str] | None = None) -> list[str] | None:
     """The vector instruction sets among `_VECTOR_FLAGS` the CPU reports (Linux: /proc/cpuinfo),
     None where it cannot be read. A virtual machine's model name ("AMD EPYC") need not tell which
     vector kernels run, and network outputs and physics can differ in the last bits with them: for
     one seed, settled piles and grasps can then differ between hosts."""
-    try:
-        lines = Path("/proc/cpuinfo").read_text().splitlines()
-    except OSError:
-        return None
-    flags = next((line.split(":", 1)[1].split() for line in lines if line.split(":", 1)[0].strip() in ("flags", "Features")), None)
-    return None if flags is None else [flag for flag in _VECTOR_FLAGS if flag in flags]
+    cpuinfo = _cpuinfo() if cpuinfo is None else cpuinfo
+    flags = cpuinfo.get("flags", cpuinfo.get("Features"))
+    return None if flags is None else [flag for flag in _VECTOR_FLAGS if flag in flags.split()]
 
 
 def provenance() -> dict:
     """Commit, package versions, Python and machine of this process."""
+    cpuinfo = _cpuinfo()
     return {
         "git": git_commit(),
         "versions": package_versions(),
         "python": platform.python_version(),
-        "machine": {"platform": platform.platform(), "processor": platform.machine(), "cpu": cpu_model(),
-                    "vector_extensions": cpu_vector_extensions()},
+        "machine": {"platform": platform.platform(), "processor": platform.machine(), "cpu": cpu_model(cpuinfo),
+                    "vector_extensions": cpu_vector_extensions(cpuinfo)},
     }

@@ -174,10 +174,14 @@ def support_top(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, cen
     h, w = depth.shape
     inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
     u, v = u[inside], v[inside]
+    if not len(u):
+        return None
     radius = int(round(margin * K[0, 0] / z))
+    top, left = max(0, v.min() - radius), max(0, u.min() - radius)  # the mask near the strips only
+    near = mask[top : v.max() + radius + 1, left : u.max() + radius + 1].astype(np.uint8)
     if radius > 0:
-        mask = cv2.dilate(mask.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)) > 0
-    seen = (depth[v, u] > 0) & ~mask[v, u] & (True if candidates is None else candidates[v, u])
+        near = cv2.dilate(near, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2))
+    seen = (depth[v, u] > 0) & (near[v - top, u - left] == 0) & (True if candidates is None else candidates[v, u])
     if not seen.any():
         return None
     heights = transform_points(T_base_camera, backproject(np.stack([u[seen], v[seen]], axis=1),

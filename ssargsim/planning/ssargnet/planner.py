@@ -183,11 +183,10 @@ _PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
 PlusBalancedPlanner = register_planner("ss-argnet-plus-balanced")(
     _ss_argnet(replace(_PLUS, verify=replace(_PLUS.verify, balance_m=0.02))))
-PlusSupportPlanner = register_planner("ss-argnet-plus-support")(
-    _ss_argnet(replace(_PLUS, pose=replace(_PLUS.pose, support_clearance=0.002, support_margin=0.006))))
+_PLUS_SUPPORT = replace(_PLUS, pose=replace(_PLUS.pose, support_clearance=0.002, support_margin=0.006))
+PlusSupportPlanner = register_planner("ss-argnet-plus-support")(_ss_argnet(_PLUS_SUPPORT))
 PlusSupportMasksPlanner = register_planner("ss-argnet-plus-support-masks")(
-    _ss_argnet(replace(_PLUS, support_on_masks=True,
-                       pose=replace(_PLUS.pose, support_clearance=0.002, support_margin=0.006))))
+    _ss_argnet(replace(_PLUS_SUPPORT, support_on_masks=True)))
 PlusDistinctMasksPlanner = register_planner("ss-argnet-plus-nms")(_ss_argnet(replace(_PLUS, mask_overlap=0.5)))
 PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
 PlusRGBDPlanner = register_planner("ss-argnet-plus-rgbd")(_ss_argnet(_PLUS, segmentation="ssnet_rgbd"))
