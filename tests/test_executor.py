@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from pathlib import Path
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
@@ -283,3 +287,40 @@ def test_execution_is_deterministic(assets: dict[str, ObjectAsset]) -> None:
     (first, qpos_first), (second, qpos_second) = runs
     assert first == second
     assert qpos_first.tobytes() == qpos_second.tobytes()
+
+
+_TILTED_GRASP_IN_A_SUBPROCESS = """
+import json, sys
+from pathlib import Path
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from test_executor import _tilted_grasp_run
+print(json.dumps(_tilted_grasp_run(Path(sys.argv[2]))))
+"""
+
+
+def _tilted_grasp_run(folder: Path) -> dict:
+    """A cube grasped 12 degrees off vertical, with a width of many digits: the final object poses."""
+    cube = box_asset(folder, "cube", (0.05, 0.05, 0.05), 0.2)
+    cell = Cell(CellConfig(), [PlacedObject(cube, (0.5, 0.0, 0.025), IDENTITY),
+                               PlacedObject(cube, (0.5, 0.1, 0.025), IDENTITY)])
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(0.21), -math.sin(0.21)], [0.0, math.sin(0.21), math.cos(0.21)]])
+    grasp = Grasp.from_pose(np.array([0.5012345678901, 0.0023456789012, 0.0351234567]), tilt @ DOWN, 0.0512345678)
+    result = Executor(cell).execute(grasp, 1)
+    return {"outcome": result.outcome.value, "qpos": cell.data.qpos.tolist()}
+
+
+def test_an_attempt_is_the_same_under_other_numeric_kernels(tmp_path: Path) -> None:
+    """The IK's last bits come from the host's BLAS; the commands sent to the physics are snapped,
+    so another host's kernels (emulated: OpenBLAS's SSE kernels, glibc's non-FMA maths) give the same
+    attempt, bit for bit."""
+    here = _tilted_grasp_run(tmp_path)
+    env = dict(os.environ, OPENBLAS_CORETYPE="Nehalem",
+               GLIBC_TUNABLES="glibc.cpu.hwcaps=-AVX2_Usable,-FMA_Usable,-AVX_Fast_Unaligned_Load")
+    done = subprocess.run(
+        [sys.executable, "-c", _TILTED_GRASP_IN_A_SUBPROCESS, str(Path(__file__).parent), str(tmp_path)],
+        env=env, capture_output=True, text=True, check=True,
+    )
+    there = json.loads(done.stdout.strip().splitlines()[-1])
+    assert here["outcome"] == there["outcome"] == "success"
+    assert here["qpos"] == there["qpos"]

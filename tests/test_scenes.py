@@ -1,6 +1,10 @@
 """The cell, the camera and the pile generator: geometry, statistics, determinism and errors."""
 
 from dataclasses import replace
+import json
+import os
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
@@ -328,6 +332,29 @@ def test_a_heap_is_seeded_and_replays_exactly(library, heap_scene, tmp_path):
     assert loaded == heap_scene
     cell = build_cell(loaded, library)
     np.testing.assert_array_equal(cell.object_poses(), np.array([o.pose for o in heap_scene.objects]))
+
+
+_HEAP_IN_A_SUBPROCESS = """
+import json
+from dataclasses import replace
+from ssargsim.sim.objects import ObjectLibrary
+from ssargsim.sim.scenario import load_scenario
+from ssargsim.sim.scenes import generate_scene
+scenario = replace(load_scenario("similar-stacked"), counts=(6,), stacking="heap")
+print(json.dumps(generate_scene(scenario, 0, ObjectLibrary.load()).to_dict()["objects"]))
+"""
+
+
+def test_a_heap_is_the_same_under_other_numeric_kernels(heap_scene):
+    """Another host's BLAS and libm round differently in the last bit; the pile must not change.
+    Emulated here by OpenBLAS's SSE kernels and glibc's non-FMA maths in a subprocess (unsnapped
+    poses give another heap under them)."""
+    env = dict(os.environ, OPENBLAS_CORETYPE="Nehalem",
+               GLIBC_TUNABLES="glibc.cpu.hwcaps=-AVX2_Usable,-FMA_Usable,-AVX_Fast_Unaligned_Load")
+    done = subprocess.run([sys.executable, "-c", _HEAP_IN_A_SUBPROCESS], env=env, capture_output=True, text=True,
+                          check=True)
+    objects = json.loads(done.stdout.strip().splitlines()[-1])
+    assert objects == heap_scene.to_dict()["objects"]
 
 
 def test_a_heap_stacks_and_counts_what_carries(library, heap_scene):

@@ -36,7 +36,7 @@ import contextlib
 import math
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -49,6 +49,7 @@ from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
 from ssargsim.sim.cell import Cell
 from ssargsim.sim.gripper import FINGER_DRIVER_JOINT, calibrate_gripper
+from ssargsim.sim.portable import GRASP_ANGLE_STEP_RAD, GRASP_POSITION_STEP_M, snap
 from ssargsim.sim.robot import GRIPPER_CLOSED_CTRL, GRIPPER_MAX_WIDTH, GRIPPER_OPEN_CTRL
 
 FrameCallback = Callable[..., None]
@@ -201,6 +202,10 @@ class Executor:
         if target is not None and not (isinstance(target, (int, np.integer)) and 1 <= target <= n):
             raise InputError(f"target must be an object id in 1..{n} or None (no object under the grasp), got {target!r}")
         wall = time.perf_counter()
+        grasp = replace(  # a planner's host-dependent last bits stay out of the physics
+            grasp, position=tuple(snap(grasp.position, GRASP_POSITION_STEP_M)),
+            rotvec=tuple(snap(grasp.rotvec, GRASP_ANGLE_STEP_RAD)), width=snap([grasp.width], GRASP_POSITION_STEP_M)[0],
+        )
         plan = self._plan(grasp, target)
         ik_time = time.perf_counter() - wall
         if isinstance(plan, str):

@@ -29,6 +29,7 @@ from ssargsim.control.config import IKConfig
 from ssargsim.errors import InputError, SsargsimError
 from ssargsim.geometry import axis_angle_to_matrix, matrix_to_axis_angle, rotation_angle
 from ssargsim.sim.cell import kinematic_model, kinematic_spec, robot_collision_geoms
+from ssargsim.sim.portable import JOINT_STEP_RAD, snap_array
 from ssargsim.sim.robot import ARM_JOINTS, GRIPPER_PREFIX, TABLE_GEOM, TCP_SITE
 from ssargsim.sim.config import CellConfig
 
@@ -53,7 +54,7 @@ class JointTrajectory:
     """Arm joint targets sampled at the control rate; sample k is the target at time (k + 1) dt."""
 
     q: np.ndarray
-    """(T, 6) joint angles (rad)."""
+    """(T, 6) joint angles (rad), on `ssargsim.sim.portable.JOINT_STEP_RAD`'s grid."""
     qd: np.ndarray
     """(T, 6) joint velocities (rad/s), backward differences (the first from the start pose)."""
     dt: float
@@ -331,6 +332,9 @@ def _obstacle_model(cell_config: CellConfig, obstacle_hulls: Sequence[Sequence[P
 def _trajectory(
     q_start: np.ndarray, qs: np.ndarray, dt: float, pos_err: float, rot_err: float, converged: bool
 ) -> JointTrajectory:
-    qd = np.diff(np.vstack([q_start[None, :], qs]), axis=0) / dt
+    """The trajectory through `qs`, snapped to the `JOINT_STEP_RAD` grid (the IK's BLAS-computed last
+    bits stay out of the physics, so an attempt runs the same on every host); velocities from it."""
+    qs = snap_array(qs, JOINT_STEP_RAD)
+    qd = np.diff(np.vstack([snap_array(q_start, JOINT_STEP_RAD)[None, :], qs]), axis=0) / dt
     return JointTrajectory(qs, qd, dt, pos_err, rot_err, converged)
 

@@ -18,6 +18,7 @@ from ssargsim.paths import CELL_ASSETS_DIR, ensure_menagerie_root
 from ssargsim.sim.camera import camera_frame_mujoco
 from ssargsim.sim.config import CellConfig
 from ssargsim.sim.objects import ObjectAsset
+from ssargsim.sim.portable import snap_inertia, snap_mass, snap_position, snap_quaternion
 from ssargsim.sim.robot import (
     ARM_JOINTS, ARM_PREFIX, CAMERA_NAME, GRIPPER_ACTUATOR, GRIPPER_PREFIX, OBJECT_PREFIX, OVERVIEW_CAMERA, TABLE_GEOM,
     TCP_OFFSET, TCP_SITE,
@@ -51,12 +52,13 @@ def _add_object(spec: mujoco.MjSpec, index: int, placed: PlacedObject, config: C
         spec.add_texture(name=f"{tag}_texture", type=mujoco.mjtTexture.mjTEXTURE_2D, file=str(asset.texture))
         material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{tag}_texture"
         material.rgba = [1.0, 1.0, 1.0, 1.0]
-    body = spec.worldbody.add_body(name=tag, pos=list(placed.position), quat=list(placed.quaternion))
+    body = spec.worldbody.add_body(
+        name=tag, pos=snap_position(placed.position), quat=snap_quaternion(placed.quaternion)
+    )
     body.add_freejoint(name=f"{tag}_joint")
-    inertia = np.asarray(asset.inertia, dtype=float)
-    body.mass = float(asset.mass)
-    body.ipos = list(np.asarray(asset.com, dtype=float))
-    body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
+    body.mass = snap_mass(asset.mass)
+    body.ipos = snap_position(asset.com)
+    body.fullinertia = snap_inertia(asset.inertia)
     body.explicitinertial = True
     body.add_geom(
         name=f"{tag}_visual",
@@ -135,7 +137,8 @@ def build_spec(config: CellConfig, objects: Sequence[PlacedObject] = ()) -> mujo
     _add_bin(spec, config)
     position = np.asarray(cam.position, dtype=float)
     camera = spec.worldbody.add_camera(
-        name=CAMERA_NAME, pos=list(position), quat=list(_look_at_quat(position, cam.look_at, cam.up_hint))
+        name=CAMERA_NAME, pos=snap_position(position),
+        quat=snap_quaternion(_look_at_quat(position, cam.look_at, cam.up_hint)),
     )
     camera.resolution = [cam.width, cam.height]
     camera.sensor_size = [cam.width * 1e-6, cam.height * 1e-6]  # 1 µm pixels: lengths = pixels × 1e-6
@@ -143,8 +146,8 @@ def build_spec(config: CellConfig, objects: Sequence[PlacedObject] = ()) -> mujo
     camera.principal_pixel = [cam.cx - cam.width / 2.0, cam.cy - cam.height / 2.0]
     overview = np.asarray(config.overview_camera_pos, dtype=float)
     spec.worldbody.add_camera(
-        name=OVERVIEW_CAMERA, pos=list(overview),
-        quat=list(_look_at_quat(overview, config.overview_look_at, (0.0, 0.0, 1.0))), fovy=45.0,
+        name=OVERVIEW_CAMERA, pos=snap_position(overview),
+        quat=snap_quaternion(_look_at_quat(overview, config.overview_look_at, (0.0, 0.0, 1.0))), fovy=45.0,
     )
     for index, placed in enumerate(objects, start=1):
         _add_object(spec, index, placed, config)
