@@ -276,6 +276,19 @@ def test_physics_error_is_caught_and_recoverable(assets: dict[str, ObjectAsset])
     assert executor.execute(CUBE_GRASP, 1).outcome == "success"
 
 
+def test_recovery_puts_an_object_whose_pose_is_not_finite_back_at_its_initial_pose(
+    assets: dict[str, ObjectAsset],
+) -> None:
+    cell = _cube_cell(assets)
+    executor = Executor(cell)
+    adr = cell.object_qpos_adr[1]
+    cell.data.qpos[adr : adr + 3] = (0.3, 0.2, math.nan)
+    cell.data.qpos[cell.object_qpos_adr[0]] = 0.45  # finite: left where it is
+    executor.recover()
+    np.testing.assert_array_equal(cell.object_poses()[1], [0.5, 0.1, 0.025, 1.0, 0.0, 0.0, 0.0])
+    assert cell.object_poses()[0][0] == 0.45
+
+
 def test_execution_is_deterministic(assets: dict[str, ObjectAsset]) -> None:
     cell = _cube_cell(assets)
     executor = Executor(cell)

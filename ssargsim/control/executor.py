@@ -239,9 +239,9 @@ class Executor:
         cell, m, d = self.cell, self.cell.model, self.cell.data
         key = m.key("home").id
         d.qpos[self._robot_qpos] = m.key_qpos[key][self._robot_qpos]
-        for placed, adr in zip(cell.objects, cell.object_qpos_adr):
+        for adr in cell.object_qpos_adr:  # the home keyframe holds the initial poses as the physics took them
             if not np.all(np.isfinite(d.qpos[adr : adr + 7])):
-                d.qpos[adr : adr + 7] = [*placed.position, *placed.quaternion]
+                d.qpos[adr : adr + 7] = m.key_qpos[key][adr : adr + 7]
         d.qvel[:] = 0.0
         d.qacc_warmstart[:] = 0.0
         d.act[:] = 0.0
