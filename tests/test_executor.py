@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 import subprocess
 import sys
@@ -23,6 +22,7 @@ from ssargsim.sim.robot import GRIPPER_PREFIX
 from ssargsim.sim.config import CellConfig
 from ssargsim.sim.objects import ObjectAsset
 from boxes import IDENTITY, box_asset
+from kernels import other_kernels_env
 
 DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 """Top-down gripper frame: approach -z (base), closing along base x."""
@@ -305,7 +305,6 @@ def test_execution_is_deterministic(assets: dict[str, ObjectAsset]) -> None:
 _TILTED_GRASP_IN_A_SUBPROCESS = """
 import json, sys
 from pathlib import Path
-import numpy as np
 sys.path.insert(0, sys.argv[1])
 from test_executor import _tilted_grasp_run
 print(json.dumps(_tilted_grasp_run(Path(sys.argv[2]))))
@@ -328,8 +327,7 @@ def test_an_attempt_is_the_same_under_other_numeric_kernels(tmp_path: Path) -> N
     so another host's kernels (emulated: OpenBLAS's SSE kernels, glibc's non-FMA maths) give the same
     attempt, bit for bit."""
     here = _tilted_grasp_run(tmp_path)
-    env = dict(os.environ, OPENBLAS_CORETYPE="Nehalem",
-               GLIBC_TUNABLES="glibc.cpu.hwcaps=-AVX2_Usable,-FMA_Usable,-AVX_Fast_Unaligned_Load")
+    env = other_kernels_env()
     done = subprocess.run(
         [sys.executable, "-c", _TILTED_GRASP_IN_A_SUBPROCESS, str(Path(__file__).parent), str(tmp_path)],
         env=env, capture_output=True, text=True, check=True,

@@ -2,7 +2,6 @@
 
 from dataclasses import replace
 import json
-import os
 import subprocess
 import sys
 
@@ -22,6 +21,7 @@ from ssargsim.sim.scenes import (
     Scene, _heap_anchor, _settled_view, _TopView, build_cell, contact_graph, generate_scene, neighbour_distances,
 )
 from boxes import box_asset
+from kernels import other_kernels_env
 
 
 @pytest.fixture(scope="module")
@@ -349,8 +349,7 @@ def test_a_heap_is_the_same_under_other_numeric_kernels(heap_scene):
     """Another host's BLAS and libm round differently in the last bit; the pile must not change.
     Emulated here by OpenBLAS's SSE kernels and glibc's non-FMA maths in a subprocess (unsnapped
     poses give another heap under them)."""
-    env = dict(os.environ, OPENBLAS_CORETYPE="Nehalem",
-               GLIBC_TUNABLES="glibc.cpu.hwcaps=-AVX2_Usable,-FMA_Usable,-AVX_Fast_Unaligned_Load")
+    env = other_kernels_env()
     done = subprocess.run([sys.executable, "-c", _HEAP_IN_A_SUBPROCESS], env=env, capture_output=True, text=True,
                           check=True)
     objects = json.loads(done.stdout.strip().splitlines()[-1])
