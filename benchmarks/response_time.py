@@ -30,6 +30,7 @@ from ssargsim.bench.tables import TABLE3_GROUPS, groups, profile
 from ssargsim.perception.precision import PRECISIONS
 from ssargsim.planning.observation import Observation
 from ssargsim.planning.registry import planner_factory
+from ssargsim.provenance import provenance
 from ssargsim.planning.ssargnet.planner import CascadePlanner
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import CameraRig
@@ -107,7 +108,7 @@ def main() -> None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "response_time.md").write_text(report)
         (args.out / "response_time.json").write_text(json.dumps({"args": {k: str(v) for k, v in vars(args).items()},
-                                                                 "rows": rows}, indent=1))
+                                                                 "provenance": provenance(), "rows": rows}, indent=1))
 
 
 if __name__ == "__main__":

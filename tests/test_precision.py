@@ -1,5 +1,7 @@
 """Inference precision: float32, or bfloat16 through CPU autocast, for both networks and the planners."""
 
+import warnings
+
 import cv2
 import numpy as np
 import pytest
@@ -65,3 +67,28 @@ def test_bfloat16_segmentation_finds_the_float32_instances_on_the_stored_frame()
     assert abs(len(rounded) - len(exact)) <= 1 and len(exact) >= 5
     best = [max((m & r).sum() / (m | r).sum() for r in rounded) for m in exact]  # each float32 mask's match
     assert np.median(best) > 0.9
+
+
+def test_bfloat16_warns_once_on_a_cpu_without_bfloat16_units(monkeypatch):
+    from ssargsim.perception import precision
+
+    assert precision.has_bfloat16_units(["avx2", "fma", "avx512_bf16"]) is True
+    assert precision.has_bfloat16_units(["avx2", "amx_bf16"]) is True
+    assert precision.has_bfloat16_units(["avx2", "fma"]) is False
+    assert precision.has_bfloat16_units(None) is None
+    monkeypatch.setattr(precision, "cpu_vector_extensions", lambda: ["avx", "avx2", "fma"])
+    precision._warn_if_emulated.cache_clear()
+    try:
+        with pytest.warns(RuntimeWarning, match="without AVX-512 BF16 or AMX .*avx, avx2, fma.*--precision float32"):
+            precision.autocast("bfloat16")
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            precision.autocast("bfloat16")  # once per process
+            precision.autocast("float32")
+        monkeypatch.setattr(precision, "cpu_vector_extensions", lambda: ["avx2", "avx512_bf16"])
+        precision._warn_if_emulated.cache_clear()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            precision.autocast("bfloat16")
+    finally:
+        precision._warn_if_emulated.cache_clear()

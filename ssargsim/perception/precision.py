@@ -10,10 +10,13 @@ HarnessConfig) load without it, so a benchmark worker can set its thread budget 
 from __future__ import annotations
 
 import contextlib
+import functools
+import warnings
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 from ssargsim.errors import ConfigError
+from ssargsim.provenance import cpu_vector_extensions
 
 if TYPE_CHECKING:
     import torch
@@ -29,11 +32,34 @@ def check_precision(precision: str) -> str:
     return precision
 
 
+BFLOAT16_UNITS = ("avx512_bf16", "amx_bf16")
+"""CPU flags (Linux /proc/cpuinfo) of bfloat16 arithmetic units; without one, bfloat16 is emulated."""
+
+
+def has_bfloat16_units(extensions: list[str] | None) -> bool | None:
+    """Whether vector extensions (`ssargsim.provenance.cpu_vector_extensions`) include a bfloat16
+    unit; None if they are unknown."""
+    return None if extensions is None else any(flag in extensions for flag in BFLOAT16_UNITS)
+
+
+@functools.cache
+def _warn_if_emulated() -> None:
+    """Warns, once per process, that bfloat16 runs emulated on this CPU."""
+    extensions = cpu_vector_extensions()
+    if has_bfloat16_units(extensions) is False:
+        warnings.warn(f"precision bfloat16 on a CPU without AVX-512 BF16 or AMX (it has {', '.join(extensions) or 'none'}): "
+                      "the cascade ran 12 to 17 times slower than in float32 on an AVX2 host "
+                      "(benchmarks/results/response_time_avx2); use --precision float32", RuntimeWarning, stacklevel=3)
+
+
 def autocast(precision: str) -> "torch.autocast":
-    """CPU autocast to bfloat16 when `precision` is `bfloat16`, a no-op for float32 (training and inference)."""
+    """CPU autocast to bfloat16 when `precision` is `bfloat16`, a no-op for float32 (training and
+    inference). bfloat16 warns once on a CPU without bfloat16 units, where it is slower."""
     import torch
 
     check_precision(precision)
+    if precision == "bfloat16":
+        _warn_if_emulated()
     return torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bfloat16")
 
 
