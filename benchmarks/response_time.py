@@ -30,8 +30,8 @@ from ssargsim.bench.tables import TABLE3_GROUPS, groups, profile
 from ssargsim.perception.precision import PRECISIONS
 from ssargsim.planning.observation import Observation
 from ssargsim.planning.registry import planner_factory
-from ssargsim.provenance import provenance
 from ssargsim.planning.ssargnet.planner import CascadePlanner
+from ssargsim.provenance import provenance
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import CameraRig
 from ssargsim.sim.objects import ObjectLibrary

@@ -48,7 +48,7 @@ def _warn_if_emulated() -> None:
     extensions = cpu_vector_extensions()
     if has_bfloat16_units(extensions) is False:
         warnings.warn(f"precision bfloat16 on a CPU without AVX-512 BF16 or AMX (it has {', '.join(extensions) or 'none'}): "
-                      "the cascade ran 12 to 17 times slower than in float32 on an AVX2 host "
+                      "the cascade ran 12.5 to 16.5 times slower than in float32 on an AVX2 host "
                       "(benchmarks/results/response_time_avx2); use --precision float32", RuntimeWarning, stacklevel=3)
 
 
