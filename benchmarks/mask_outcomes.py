@@ -59,7 +59,7 @@ def _recording(name: str) -> type:
             self.segmenter = _Keeping(self.segmenter)
 
         def plan(self, observation: Observation) -> list:
-            grasps = super().plan(observation)
+            grasps = list(super().plan(observation))
             SEEN.append({"masks": self.segmenter.last, "segmentation": observation.ground_truth.segmentation,
                          "grasps": grasps})
             return grasps

@@ -1,6 +1,7 @@
-"""The cascade's response time (the paper's measure: captured frames to the 7-DoF grasp), stage by
-stage, on the first frame of seeded Table III scenes, for cascade planners, torch thread counts,
-cycle settings and inference precisions (float32, bfloat16: `ssargsim.perception.precision`).
+"""The cascade's response time (the paper's measure: captured frames to the 7-DoF grasp the executor
+tries first; the cascade computes further candidates only when they are drawn), stage by stage,
+on the first frame of seeded Table III scenes, for cascade planners, torch thread counts, cycle
+settings and inference precisions (float32, bfloat16: `ssargsim.perception.precision`).
 
 Each scene is built and captured once; every variant plans on the same observations, taking turns
 scene by scene (so a busy spell of the machine hits them alike), `--repeats` times each. Prints
@@ -85,9 +86,9 @@ def main() -> None:
         for turn in range(args.repeats + 1):  # the first turn warms up
             for _, observation in frames:
                 for (name, precision, m), planner in planners.items():
-                    grasps = planner.plan(observation)
-                    if grasps and turn > 0:
-                        times[(name, precision, threads, m)].append(grasps[0].info["timing"])
+                    first = next(iter(planner.plan(observation)), None)  # the grasp the executor tries first
+                    if first is not None and turn > 0:
+                        times[(name, precision, threads, m)].append(first.info["timing"])
     rows = []
     for (name, precision, threads, m), timings in times.items():
         row = {"planner": name, "precision": precision, "threads": threads, "max_grasps": m, "cycles": len(timings)}

@@ -1,5 +1,7 @@
 """The cascade on a constructed frame: strategy order, masks, width and timing (no trained weights)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -10,7 +12,7 @@ from ssargsim.perception.grasping import ArgNetConfig, GraspMaps
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pose import Fingers
-from ssargsim.planning.ssargnet.cascade import Frame, distinct_masks, frame_view, plan_cascade
+from ssargsim.planning.ssargnet.cascade import Frame, distinct_masks, frame_view, iter_cascade, plan_cascade
 from ssargsim.planning.ssargnet.view import SquareView, following_view
 
 K = np.array([[500.0, 0.0, 100.0], [0.0, 500.0, 80.0], [0.0, 0.0, 1.0]])
@@ -120,6 +122,41 @@ def test_fixed_width_opens_fully_and_timing_adds_up():
     assert timing["response"] == pytest.approx(sum(v for k, v in timing.items() if k != "response"))
 
 
+class _Counting(nn.Module):
+    """`_AreaNet`, counting its forward passes."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.passes = 0
+
+    def forward(self, images: torch.Tensor) -> GraspMaps:
+        self.passes += 1
+        return _AreaNet()(images)
+
+
+def test_the_cascade_runs_the_network_for_a_target_only_when_its_grasps_are_drawn():
+    frame, masks = _frame()
+    net = _Counting()
+    network = GraspNetwork(net, ArgNetConfig(), 64, "stereo", 0, 0)
+    config = CascadeConfig(decode=replace(CascadeConfig().decode, max_grasps=1))  # one grasp per target
+    lazy = iter_cascade(frame, masks, network, config, segmentation_s=0.25)
+    assert net.passes == 0  # nothing before the first draw
+    first = next(lazy)
+    assert net.passes == 1 and first.info["mask_index"] == 1  # the highest target alone
+    second = next(lazy)
+    assert net.passes == 2 and second.info["mask_index"] == 0
+    assert next(lazy, None) is None
+    assert first.info["timing"]["segmentation"] == second.info["timing"]["segmentation"] == 0.25
+    assert second.info["timing"]["grasp"] > first.info["timing"]["grasp"]  # the time to each grasp
+    everything = plan_cascade(frame, masks, network, config)
+    assert [g.info["mask_index"] for g in everything] == [1, 0]
+    net.passes = 0
+    next(iter_cascade(frame, masks, network, replace(config, collision_free=False)))
+    assert net.passes == 2  # the global maximum needs every target's maps
+    with pytest.raises(InputError, match="stack"):  # bad masks fail at the call, not at the first draw
+        iter_cascade(frame, masks[0], network, config)
+
+
 def test_tiny_masks_are_dropped_and_bad_masks_refused():
     frame, masks = _frame()
     speck = np.zeros((1, 160, 200), bool)
@@ -187,8 +224,8 @@ def test_ss_argnet_plans_a_cycle_on_ss_net_masks(tmp_path):
     observation = Observation(frame.rgb, frame.depth, K, T_BASE_CAMERA, (0.0, 0.0), (0.1, 0.08))
     planner = planner_factory("ss-argnet")(segmentation_weights=path, network=_network())
     assert planner.segmenter.masks(observation).shape[1:] == frame.depth.shape
-    grasps = planner.plan(observation)
-    assert isinstance(grasps, list) and all(g.info["timing"]["segmentation"] > 0 for g in grasps)
+    grasps = list(planner.plan(observation))
+    assert all(g.info["timing"]["segmentation"] > 0 for g in grasps)
 
 
 def test_a_network_trained_on_the_object_view_is_fed_that_view():
@@ -213,14 +250,14 @@ def test_the_planner_remembers_where_its_grasps_failed():
 
     observation = Observation(frame.rgb, frame.depth, K, T_BASE_CAMERA, (0.0, 0.0), (0.1, 0.08))
     planner = CascadePlanner(_Fixed(), network=_network())
-    first = planner.plan(observation)[0]
+    first = next(planner.plan(observation))
     assert first.info["mask_index"] == 1
     planner.feedback(Feedback(0, first, success=True))  # a success, or no grasp executed: nothing to remember
     planner.feedback(Feedback(1, None, success=False))
     planner.feedback(Feedback(2, first, success=False))
-    assert planner.plan(observation)[0].info["mask_index"] == 1
+    assert next(planner.plan(observation)).info["mask_index"] == 1
     planner.feedback(Feedback(3, first, success=False))
-    assert planner.plan(observation)[0].info["mask_index"] == 0
+    assert next(planner.plan(observation)).info["mask_index"] == 0
 
 
 def test_mask_index_counts_the_masks_given_not_those_kept() -> None:

@@ -86,6 +86,30 @@ class BareTable:
         self.feedback_seen.append(feedback)
 
 
+@register_planner("test-lazy")
+class Lazy:
+    """A lazy plan: an unreachable grasp, then BareTable's, then a bug the executor never reaches."""
+
+    def __init__(self, context: PlannerContext):
+        self.bare = BareTable(context)
+
+    def plan(self, observation):
+        yield Grasp.from_pose(np.array([3.0, 3.0, 0.5]), DOWN, 0.04, info={"timing": {"response": 0.1}})
+        (grasp,) = self.bare.plan(observation)
+        yield Grasp(grasp.position, grasp.rotvec, grasp.width, info={"timing": {"response": 0.2}})
+        raise RuntimeError("drawn too far")
+
+    def feedback(self, feedback):
+        assert feedback.grasp.info["timing"] == {"response": 0.2}  # the grasp executed
+
+
+@register_planner("test-lazy-breaks")
+class LazyBreaks:
+    def plan(self, observation):
+        yield Grasp.from_pose(np.array([3.0, 3.0, 0.5]), DOWN, 0.04)
+        raise RuntimeError("the second grasp failed")
+
+
 @register_planner("test-peeks")
 class Peeks:
     def plan(self, observation):
@@ -217,6 +241,17 @@ def test_a_grasp_at_bare_table_is_executed_and_missed(scenario):
     assert only.outcome is Outcome.MISSED and only.executed
     assert only.target is None  # the planner's claimed target 1 is ignored: nothing is there
     assert only.privileged is False and only.collisions == 0
+
+
+def test_a_lazy_plan_is_drawn_until_a_grasp_is_reachable(scenario):
+    result = run_round(replace(scenario, consecutive_failure_limit=1), 0, scenario.seed, "test-lazy")
+    (only,) = result.attempts
+    assert only.outcome is Outcome.MISSED and only.planner_error is None  # the bug past it never ran
+    assert (only.candidates, only.candidates_tried, only.candidates_skipped) == (2, 2, 1)
+    assert only.response_timing_s == {"response": 0.2}  # the grasp executed, not the first offered
+    broken = run_round(replace(scenario, consecutive_failure_limit=1), 0, scenario.seed, "test-lazy-breaks")
+    (first,) = broken.attempts
+    assert first.outcome is Outcome.UNREACHABLE and "the second grasp failed" in first.planner_error
 
 
 def test_reading_ground_truth_without_declaring_it_fails_clearly(scenario, tmp_path):

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ssargsim import seeding
+from ssargsim.bench.candidates import Candidates
 from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.records import AttemptRecord, RoundRecord
 from ssargsim.bench.video import RoundRecorder
@@ -131,12 +132,14 @@ class ClearingEpisode:
             self.recorder.key_frame(self.cell.data, index, "before")
         return capture, capture_time
 
-    def attempt(self, grasps: Sequence[Grasp], capture: Capture, **measured: object) -> AttemptRecord:
-        """Executes the first reachable grasp of `grasps`, settles, and records the attempt.
+    def attempt(self, grasps: Candidates | Sequence[Grasp], capture: Capture, **measured: object) -> AttemptRecord:
+        """Executes the first reachable of the grasps, drawn best first, settles, and records the attempt.
 
-        `measured`: the caller's fields of the record (planner, privileged, planner_error,
-        capture_time_s, planning_time_s, response_timing_s, ...).
+        `grasps`: a planner's `Candidates` (their planner error, planning time and the stage times
+        of the grasp executed go into the record) or a list. `measured`: the caller's fields of the
+        record (planner, privileged, capture_time_s, ...).
         """
+        candidates = grasps if isinstance(grasps, Candidates) else Candidates(grasps)
         index = len(self.attempts)
         cell, config = self.cell, self.config
         result: ExecutionResult | None = None
@@ -148,7 +151,7 @@ class ClearingEpisode:
         in_play = set(self.remaining)
         ranks = height_ranks(capture, in_play)
         _, below, _ = contact_graph(cell)
-        for grasp in grasps[: config.max_candidates]:
+        for grasp in candidates.draw(config.max_candidates):
             tried += 1
             target = resolve_target(grasp, capture, self.remaining)
             result = self.executor.execute(grasp, target, frame_callback=callback)
@@ -183,7 +186,9 @@ class ClearingEpisode:
             target_height_rank=ranks.get(target) if executed else None,
             target_load=tuple(sorted(k for k in in_play if target in below[k])) if executed else (),
             grasp=grasp.to_dict() if grasp is not None else None,
-            candidates=len(grasps), candidates_tried=tried, candidates_skipped=skipped,
+            candidates=candidates.offered, candidates_tried=tried, candidates_skipped=skipped,
+            planner_error=candidates.error, planning_time_s=candidates.seconds,
+            response_timing_s=candidates.timing(tried - 1),
             error=result.error if result is not None else None,
             lifted=tuple(result.lifted) if executed else (), binned=tuple(sorted(new_bin)),
             lost=tuple(sorted(new_lost)),

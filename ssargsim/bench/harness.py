@@ -24,8 +24,6 @@ import json
 import multiprocessing
 import os
 import sys
-import time
-import traceback
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -34,13 +32,14 @@ import mujoco
 from tqdm import tqdm
 
 from ssargsim.bench import metrics
+from ssargsim.bench.candidates import Candidates
 from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.distributed import ray_rounds
 from ssargsim.bench.episode import ClearingEpisode, resolve_target
 from ssargsim.provenance import provenance
 from ssargsim.bench.records import AttemptRecord, RoundRecord
 from ssargsim.control.executor import Executor
-from ssargsim.errors import PrivilegeError, SsargsimError
+from ssargsim.errors import SsargsimError
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
 from ssargsim.parallel import check_executor
@@ -65,16 +64,6 @@ def planner_context(config: HarnessConfig) -> PlannerContext:
         cell=config.cell, opening_margin=config.executor.width_margin,
         pregrasp_distance=config.executor.pregrasp_distance, precision=config.precision,
     )
-
-
-def _timing(grasps: object) -> dict[str, float]:
-    """The stage times a planner reported with its plan (`Grasp.info["timing"]`), if any."""
-    if not isinstance(grasps, list) or not grasps or not isinstance(getattr(grasps[0], "info", None), dict):
-        return {}
-    timing = grasps[0].info.get("timing")
-    if not isinstance(timing, dict):
-        return {}
-    return {str(k): float(v) for k, v in timing.items() if isinstance(v, (int, float))}
 
 
 class Rollouts:
@@ -124,20 +113,6 @@ def make_observation(
     )
 
 
-def _plan(planner: object, observation: Observation) -> tuple[list[Grasp], str | None]:
-    """The planner's grasps, or [] and why; PrivilegeError is not caught (the run must stop)."""
-    try:
-        grasps = planner.plan(observation)
-    except PrivilegeError:
-        raise
-    except Exception as error:  # a planner's bug is its failed attempt, not the benchmark's crash
-        where = traceback.extract_tb(error.__traceback__)[-1]
-        return [], f"{type(error).__name__}: {error} (at {Path(where.filename).name}:{where.lineno})"
-    if not isinstance(grasps, (list, tuple)) or not all(isinstance(g, Grasp) for g in grasps):
-        return [], f"plan() returned {type(grasps).__name__}, not a list of Grasp"
-    return list(grasps), None
-
-
 def run_round(
     scenario: Scenario,
     round_index: int,
@@ -158,15 +133,12 @@ def run_round(
             simulator = (Rollouts(episode.cell, episode.executor, capture, episode.remaining)
                          if Privilege.SIMULATOR in granted else None)
             observation = make_observation(capture, episode.cell, episode.remaining, granted, simulator)
-            t0 = time.perf_counter()
-            grasps, planner_error = _plan(planner, observation)
-            planning_time = time.perf_counter() - t0
-            record = episode.attempt(grasps, capture, planner=planner_name, privileged=privileged,
-                                     planner_error=planner_error, capture_time_s=capture_time,
-                                     planning_time_s=planning_time, response_timing_s=_timing(grasps))
+            candidates = Candidates.plan(planner, observation)
+            record = episode.attempt(candidates, capture, planner=planner_name, privileged=privileged,
+                                     capture_time_s=capture_time)
             if hasattr(planner, "feedback"):
                 planner.feedback(Feedback(
-                    attempt=record.attempt, grasp=grasps[record.candidates_tried - 1] if record.executed else None,
+                    attempt=record.attempt, grasp=candidates.drawn[record.candidates_tried - 1] if record.executed else None,
                     success=record.outcome is Outcome.SUCCESS,
                     record=json.loads(record.to_json()) if Privilege.GROUND_TRUTH in granted else None,
                 ))

@@ -62,7 +62,7 @@ def write_panel(scenario: Scenario, planner_name: str, library: ObjectLibrary, p
     ids = set(range(1, len(scene.objects) + 1))
     observation = make_observation(capture, cell, ids, privileges(planner))
     masks = planner.segmenter.masks(observation)
-    grasps = planner.plan(observation)
+    grasps = list(planner.plan(observation))
     frame = observation_frame(observation)
     view = frame_view(frame, planner.network.size)
     rgb_view = view.crop(capture.rgb)

@@ -42,7 +42,7 @@ class AttemptRecord:
     """The grasp executed, or for `unreachable` the last one tried (`Grasp.to_dict`); None for
     `no_grasp`."""
     candidates: int
-    """Grasps the plan returned."""
+    """Grasps the plan returned (a lazy plan, `ssargsim.bench.candidates`: the ones drawn)."""
     candidates_tried: int
     """Grasps handed to the executor, best first, until one was reachable."""
     candidates_skipped: int
@@ -80,14 +80,16 @@ class AttemptRecord:
     """Ground truth, recorded only: the remaining objects resting on the target at the capture."""
     capture_time_s: float = field(default=0.0, compare=False)
     planning_time_s: float = field(default=0.0, compare=False)
-    """Wall time of `planner.plan` (including any privileged rollouts)."""
+    """Wall time of `planner.plan` and of drawing the candidates tried from a lazy plan (including
+    any privileged rollouts)."""
     ik_time_s: float = field(default=0.0, compare=False)
     execution_time_s: float = field(default=0.0, compare=False)
     """Wall time of the executor for the candidates tried (IK planning and physics)."""
     response_timing_s: dict[str, float] = field(default_factory=dict, compare=False)
-    """The planner's own stage times (s) of this cycle, from `Grasp.info["timing"]` of its first
-    grasp when it reports them (the cascade: segmentation, strategy, separation, grasp, pose and
-    `response`, their sum: the paper's response time); empty otherwise."""
+    """The planner's own stage times (s) of this cycle, from `Grasp.info["timing"]` of the grasp
+    executed (or the last tried) when it reports them (the cascade: segmentation, strategy,
+    separation, grasp, pose and `response`, their sum: the paper's response time, from the frames
+    to that grasp); empty otherwise."""
 
     @property
     def executed(self) -> bool:

@@ -90,8 +90,7 @@ class ClearingTask(dm_env.Environment):
         if self._done:
             return self.reset()
         grasp = action_to_grasp(action)
-        self.last_record = self._episode.attempt([grasp], self._capture, planner="agent", privileged=False,
-                                                 planner_error=None)
+        self.last_record = self._episode.attempt([grasp], self._capture, planner="agent", privileged=False)
         reward = float(self.last_record.outcome is Outcome.SUCCESS)
         end = self._episode.end_reason()
         if end is None:

@@ -257,11 +257,11 @@ class CascadeConfig:
     max_targets: int = 6
     """Targets given to the grasp network per cycle, at most (in strategy order)."""
     max_grasps: int = 3
-    """Grasps returned per cycle, best first (the executor tries them until one is reachable).
-    With the strategy the network stops at the first targets (in height order) that give this
-    many; a target gives about one peak, so each further grasp costs about one forward pass. In
-    the paper-profile Table III at 8 (1105 attempts) the executor never went past the third
-    candidate; 3 halved the grasp stage (`benchmarks/response_time.py`)."""
+    """Grasps offered per cycle, best first (the executor draws them until one is reachable).
+    With the strategy each is computed only when drawn (`iter_cascade`): a target gives about one
+    peak, so each further grasp costs about one forward pass, spent only if the ones before were
+    unreachable. In the paper-profile Table III at 8 (1105 attempts) the executor never went past
+    the third candidate, and on the portable piles (1116 attempts) past the first three times."""
     give_up_after: int | None = 2
     """Failed grasps near a target (this episode) after which it goes to the back of the order,
     tried only when nothing else is left (with or without the strategy); None: no memory, as in

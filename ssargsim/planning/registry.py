@@ -1,4 +1,5 @@
-"""Planners by name. A planner is anything with `plan(observation) -> list[Grasp]` (best first).
+"""Planners by name. A planner is anything with `plan(observation)` returning its grasps best first:
+a list, or an iterator that computes each one when the executor draws it (`bench.candidates`).
 
 Register your own without touching the harness:
 
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Protocol, runtime_checkable
 
 from ssargsim.errors import UnknownPlannerError
@@ -31,7 +32,7 @@ from ssargsim.planning.observation import Observation, Privilege
 class Planner(Protocol):
     """The planner interface."""
 
-    def plan(self, observation: Observation) -> list[Grasp]: ...
+    def plan(self, observation: Observation) -> list[Grasp] | Iterator[Grasp]: ...
 
 
 _REGISTRY: dict[str, Callable[..., Planner]] = {}

@@ -19,15 +19,17 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
 With `mask_overlap` (a variant), masks lying mostly inside masks before them are dropped first.
 With the strategy the grasps come target by target in height order (with `height_band`, layer
 by layer, each layer's sorted by quality); without it, all targets' grasps sorted by quality (the
-global maximum first: the paper's ablation). Every grasp carries
-`info["timing"]`: the seconds of each stage of the cycle and `response`, their sum (the paper's
-response time, from the captured frames to the 7-DoF grasp).
+global maximum first: the paper's ablation). The grasps are computed as they are drawn
+(`iter_cascade`): with the strategy, steps 3–5 of the next target run only when the executor asks
+for a grasp beyond those of the targets before it. Every grasp carries `info["timing"]`: the
+seconds of each stage from the captured frames to that grasp and `response`, their sum (the
+paper's response time).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,37 +98,66 @@ def distinct_masks(masks: np.ndarray, candidates: np.ndarray, max_overlap: float
 def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
                  fingers: Fingers | None = None, segmentation_s: float = 0.0,
                  misses: Sequence[np.ndarray] = ()) -> list[Grasp]:
-    """Ranked 7-DoF grasps (base frame) of a frame and its object masks (K, H, W) bool.
+    """Every grasp `iter_cascade` gives, at once (for a caller that wants the whole ranking)."""
+    return list(iter_cascade(frame, masks, network, config, fingers, segmentation_s, misses))
 
-    `segmentation_s` is the time the masks took (reported in each grasp's timing); `misses` are
-    the surface points (base frame, m) of the episode's failed grasps (`config.give_up_after`).
+
+def iter_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
+                 fingers: Fingers | None = None, segmentation_s: float = 0.0,
+                 misses: Sequence[np.ndarray] = ()) -> Iterator[Grasp]:
+    """Ranked 7-DoF grasps (base frame) of a frame and its object masks (K, H, W) bool, computed
+    as they are drawn: with the strategy, a target's maps only when the grasps before it are used
+    up (the executor rarely needs a second; `bench.candidates`), and `config.max_grasps` at most.
+
+    `segmentation_s` is the time the masks took; each grasp's `info["timing"]` holds the seconds
+    of each stage from the frames to that grasp, and `response`, their sum. `misses` are the
+    surface points (base frame, m) of the episode's failed grasps (`config.give_up_after`).
     With `config.uncovered`, a frame whose masks give no grasp is planned again on the
     above-table regions no mask covers (their grasps carry `info["uncovered"]` and a
-    `mask_index` counting on after the masks').
+    `mask_index` counting on after the masks'). The masks are checked at the call.
     """
     masks = np.asarray(masks, dtype=bool)
     if masks.ndim != 3 or masks.shape[1:] != frame.depth.shape:
         raise InputError(f"masks {masks.shape} must be a (K, H, W) stack on the {frame.depth.shape} depth image")
+    return _ranked(frame, masks, network, config, fingers, segmentation_s, tuple(misses))
+
+
+def _ranked(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig, fingers: Fingers | None,
+            segmentation_s: float, misses: tuple[np.ndarray, ...]) -> Iterator[Grasp]:
     timing = {"segmentation": segmentation_s, "strategy": 0.0, "separation": 0.0, "grasp": 0.0, "pose": 0.0}
-    grasps = _plan_targets(frame, masks, network, config, fingers, misses, timing)
-    if not grasps and config.uncovered is not None:
-        clock = time.perf_counter()
-        regions = uncovered_targets(frame.depth, frame.K, frame.T_base_camera, masks, frame.workspace_center,
-                                    frame.workspace_half_extents, config.uncovered)
-        timing["segmentation"] += time.perf_counter() - clock
-        grasps = _plan_targets(frame, regions, network, config, fingers, misses, timing)
-        for grasp in grasps:
-            grasp.info.update(mask_index=grasp.info["mask_index"] + len(masks), uncovered=True)
-    timing["response"] = sum(timing.values())
-    for grasp in grasps:
-        grasp.info["timing"] = dict(timing)
-    return grasps[: config.max_grasps]
+    given = 0
+    for grasp in _plan_targets(frame, masks, network, config, fingers, misses, timing):
+        yield _stamped(grasp, timing)
+        given += 1
+        if given == config.max_grasps:
+            return
+    if given or config.uncovered is None:
+        return
+    clock = time.perf_counter()
+    regions = uncovered_targets(frame.depth, frame.K, frame.T_base_camera, masks, frame.workspace_center,
+                                frame.workspace_half_extents, config.uncovered)
+    timing["segmentation"] += time.perf_counter() - clock
+    for grasp in _plan_targets(frame, regions, network, config, fingers, misses, timing):
+        grasp.info.update(mask_index=grasp.info["mask_index"] + len(masks), uncovered=True)
+        yield _stamped(grasp, timing)
+        given += 1
+        if given == config.max_grasps:
+            return
+
+
+def _stamped(grasp: Grasp, timing: dict[str, float]) -> Grasp:
+    """`grasp` carrying the stage seconds spent so far and `response`, their sum."""
+    stages = {k: v for k, v in timing.items() if k != "response"}
+    grasp.info["timing"] = {**stages, "response": sum(stages.values())}
+    return grasp
 
 
 def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
-                  fingers: Fingers | None, misses: Sequence[np.ndarray], timing: dict[str, float]) -> list[Grasp]:
-    """Steps 2–5 on the masks: the grasps in the cascade's order (not yet cut to `max_grasps`),
-    each stage's seconds added to `timing`."""
+                  fingers: Fingers | None, misses: Sequence[np.ndarray], timing: dict[str, float]) -> Iterator[Grasp]:
+    """Steps 2–5 on the masks: the grasps in the cascade's order, a layer of the strategy at a
+    time (a target, without `height_band`; every target, without the strategy), each stage's
+    seconds added to `timing`. With `config.verify`, the unverified grasps come after every
+    verified one."""
     start = time.perf_counter()
     kept = np.flatnonzero([(m & (frame.depth > 0)).sum() >= config.min_mask_pixels for m in masks])
     if config.mask_overlap is not None:
@@ -156,7 +187,8 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
     order = [target for layer in layers for target in layer][: config.max_targets]
     view = base_view = frame_view(frame, network.size)
     timing["strategy"] += time.perf_counter() - start
-    per_target: list[list[Grasp]] = []
+    pending: list[Grasp] = []  # the grasps of the layer under way
+    unverified: list[Grasp] = []
     layer_of = {target: k for k, layer in enumerate(layers) for target in layer}
     for target, next_target in zip(order, [*order[1:], None]):
         mask = masks[target - 1]
@@ -199,19 +231,18 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
                                "opening_px": float(width) * view.scale, "verified": bool(ok)})
             found.append(grasp)
         timing["pose"] += time.perf_counter() - clock
-        if found:
-            per_target.append(found)
-        counted = [g for found in per_target for g in found if config.verify is None or g.info["verified"]]
-        layer_done = next_target is None or layer_of[next_target] != layer_of[target]
-        if config.collision_free and layer_done and len(counted) >= config.max_grasps:
-            break
-    grasps = [g for found in per_target for g in found]
-    if not config.collision_free:  # the global maximum of quality over all targets (given-up ones last)
-        given_up_masks = {int(kept[t - 1]) for t in given_up}
-        grasps.sort(key=lambda g: (g.info["mask_index"] in given_up_masks, -g.quality))
-    elif config.height_band is not None:  # layer by layer, the best grasp of a layer first
-        layer_of_mask = {int(kept[t - 1]): k for t, k in layer_of.items()}
-        grasps.sort(key=lambda g: (layer_of_mask[g.info["mask_index"]], -g.quality))
-    if config.verify is not None:  # a verified grasp on a lower target before an unverified one (stable)
-        grasps.sort(key=lambda g: not g.info["verified"])
-    return grasps
+        pending.extend(found)
+        if next_target is not None and layer_of[next_target] == layer_of[target]:
+            continue
+        if not config.collision_free:  # the global maximum of quality over all targets (given-up ones last)
+            given_up_masks = {int(kept[t - 1]) for t in given_up}
+            pending.sort(key=lambda g: (g.info["mask_index"] in given_up_masks, -g.quality))
+        elif config.height_band is not None:  # the best grasp of a layer first
+            pending.sort(key=lambda g: -g.quality)
+        for grasp in pending:
+            if config.verify is None or grasp.info["verified"]:
+                yield grasp
+            else:  # a verified grasp on a lower target before an unverified one
+                unverified.append(grasp)
+        pending = []
+    yield from unverified

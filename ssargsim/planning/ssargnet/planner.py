@@ -48,6 +48,7 @@ when a cascade planner is built, not when the registry loads (listing planners s
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
@@ -132,14 +133,15 @@ class CascadePlanner:
         if (point := failed_surface_point(feedback)) is not None:
             self._misses.append(point)
 
-    def plan(self, observation: Observation) -> list[Grasp]:
-        """Ranked 7-DoF grasps; each carries `info["timing"]` (seconds per stage, `response`)."""
-        from ssargsim.planning.ssargnet.cascade import plan_cascade
+    def plan(self, observation: Observation) -> Iterator[Grasp]:
+        """Ranked 7-DoF grasps, each computed when drawn (`iter_cascade`), carrying `info["timing"]`
+        (seconds per stage to it, `response`). The masks are made at the call."""
+        from ssargsim.planning.ssargnet.cascade import iter_cascade
 
         start = time.perf_counter()
         masks = self.segmenter.masks(observation)
         segmentation_s = time.perf_counter() - start
-        return plan_cascade(observation_frame(observation), masks, self.network, self.config, self._fingers,
+        return iter_cascade(observation_frame(observation), masks, self.network, self.config, self._fingers,
                             segmentation_s, self._misses)
 
 
