@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator, Sequence
+from itertools import islice
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,18 +120,19 @@ def iter_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config:
     masks = np.asarray(masks, dtype=bool)
     if masks.ndim != 3 or masks.shape[1:] != frame.depth.shape:
         raise InputError(f"masks {masks.shape} must be a (K, H, W) stack on the {frame.depth.shape} depth image")
-    return _ranked(frame, masks, network, config, fingers, segmentation_s, tuple(misses))
-
-
-def _ranked(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig, fingers: Fingers | None,
-            segmentation_s: float, misses: tuple[np.ndarray, ...]) -> Iterator[Grasp]:
     timing = {"segmentation": segmentation_s, "strategy": 0.0, "separation": 0.0, "grasp": 0.0, "pose": 0.0}
-    given = 0
+    grasps = _every_grasp(frame, masks, network, config, fingers, tuple(misses), timing)
+    return (_stamped(grasp, timing) for grasp in islice(grasps, config.max_grasps))
+
+
+def _every_grasp(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
+                 fingers: Fingers | None, misses: tuple[np.ndarray, ...], timing: dict[str, float]) -> Iterator[Grasp]:
+    """The masks' grasps in the cascade's order, then, if they gave none and `config.uncovered`
+    asks for it, those of the uncovered regions."""
+    given = False
     for grasp in _plan_targets(frame, masks, network, config, fingers, misses, timing):
-        yield _stamped(grasp, timing)
-        given += 1
-        if given == config.max_grasps:
-            return
+        given = True
+        yield grasp
     if given or config.uncovered is None:
         return
     clock = time.perf_counter()
@@ -139,16 +141,12 @@ def _ranked(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: Casc
     timing["segmentation"] += time.perf_counter() - clock
     for grasp in _plan_targets(frame, regions, network, config, fingers, misses, timing):
         grasp.info.update(mask_index=grasp.info["mask_index"] + len(masks), uncovered=True)
-        yield _stamped(grasp, timing)
-        given += 1
-        if given == config.max_grasps:
-            return
+        yield grasp
 
 
 def _stamped(grasp: Grasp, timing: dict[str, float]) -> Grasp:
     """`grasp` carrying the stage seconds spent so far and `response`, their sum."""
-    stages = {k: v for k, v in timing.items() if k != "response"}
-    grasp.info["timing"] = {**stages, "response": sum(stages.values())}
+    grasp.info["timing"] = {**timing, "response": sum(timing.values())}
     return grasp
 
 
