@@ -49,7 +49,7 @@ class Candidates:
         seconds = time.perf_counter() - start
         if isinstance(grasps, (list, tuple)) and all(isinstance(g, Grasp) for g in grasps):
             return cls(grasps, seconds)
-        if isinstance(grasps, Iterator) and not isinstance(grasps, (list, tuple)):
+        if isinstance(grasps, Iterator):
             return cls(grasps, seconds)
         return cls(seconds=seconds, error=f"plan() returned {type(grasps).__name__}, not a list or an iterator of Grasp")
 
