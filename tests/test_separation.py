@@ -47,6 +47,26 @@ def test_a_pixel_at_the_mean_is_kept_and_a_flat_target_becomes_flat():
     np.testing.assert_array_equal(separate_target(mask, depth), np.full((8, 8), 0.5, dtype=np.float32))
 
 
+def test_the_map_is_algorithm_1_over_the_whole_frame_for_any_mask():
+    """Computed inside the mask's bounding box, the map equals lines 3-9 applied to every pixel of
+    the frame: masks of scattered pixels, masks on the frame's border, NaN and zero depths."""
+    rng = np.random.default_rng(7)
+    depth = rng.uniform(0.5, 0.9, (30, 50)).astype(np.float32)
+    depth[rng.random(depth.shape) < 0.05] = 0.0
+    depth[3, 4] = np.nan
+    masks = [rng.random(depth.shape) < p for p in (0.02, 0.3)]
+    border = np.zeros(depth.shape, dtype=bool)
+    border[-3:, -5:] = True
+    border[0, 0] = True
+    for mask in [*masks, border]:
+        target = np.where(mask, depth, 0.0).astype(np.float32)  # line 3, over the frame
+        mean = np.float32(target[target > 0].mean())
+        expected = np.where((target > mean) | (target == 0.0), mean, target)  # lines 5-9
+        single = separate_target(mask, depth)
+        assert single.dtype == np.float32
+        np.testing.assert_array_equal(single, expected)
+
+
 def test_every_mask_gets_its_own_map_and_bad_input_is_refused():
     depth, mask = _scene()
     other = np.zeros_like(mask)

@@ -6,6 +6,7 @@ Depth images are float32 metres along the camera's optical axis (z in the camera
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -108,10 +109,14 @@ def robust_depth(frames: Sequence[np.ndarray] | np.ndarray, kernel: int = 5) -> 
     """
     if kernel < 1 or kernel % 2 == 0:
         raise InputError(f"kernel must be an odd window size >= 1 in px, got {kernel}.")
-    cleaned = _check_frames(frames)
-    total = np.zeros(cleaned[0].shape, dtype=np.float64)
-    count = np.zeros(cleaned[0].shape, dtype=np.int32)
-    for frame in cleaned:
+    return _robust_mean(_check_frames(frames), kernel)
+
+
+def _robust_mean(frames: Sequence[np.ndarray], kernel: int) -> np.ndarray:
+    """Eq. 1 on clean frames: float32 (H, W) arrays of one shape, 0 where invalid, finite."""
+    total = np.zeros(frames[0].shape, dtype=np.float64)
+    count = np.zeros(frames[0].shape, dtype=np.int32)
+    for frame in frames:
         median, has_valid = _valid_median(frame, kernel)
         total += median
         count += has_valid
@@ -136,9 +141,10 @@ def capture_robust_depth(
         raise InputError(
             f"n_frames must be >= 1, got {n_frames}; Eq. 1 averages at least one frame."
         )
+    if kernel < 1 or kernel % 2 == 0:
+        raise InputError(f"kernel must be an odd window size >= 1 in px, got {kernel}.")
     model = _NoiseModel.build(depth_true, fx, config)
-    frames = [_draw_frame(model, config, rng) for _ in range(n_frames)]
-    return robust_depth(frames, kernel=kernel)
+    return _robust_mean([_draw_frame(model, config, rng) for _ in range(n_frames)], kernel)  # clean by construction
 
 
 @dataclass(frozen=True)
@@ -241,10 +247,12 @@ def _in_range(depth: np.ndarray, config: DepthNoiseConfig) -> np.ndarray:
         return np.isfinite(depth) & (depth >= config.min_range_m) & (depth <= config.max_range_m)
 
 
+@functools.lru_cache(maxsize=8)
 def _smooth_field_grid(
     shape: tuple[int, int], spacing_px: int
 ) -> tuple[tuple[int, int], np.ndarray]:
-    """Node grid (rows, cols) for a smooth field and the (H, W) factor giving it unit variance.
+    """Node grid (rows, cols) for a smooth field and the (H, W) factor giving it unit variance
+    (read-only; cached per shape and spacing).
 
     The field is cv2.resize (bilinear) of i.i.d. unit normal nodes spaced about spacing_px apart.
     Bilinear interpolation is separable and linear, so a pixel's variance is the product of the
@@ -255,7 +263,9 @@ def _smooth_field_grid(
     row_weights = cv2.resize(np.eye(nodes[0]), (nodes[0], height), interpolation=cv2.INTER_LINEAR)
     col_weights = cv2.resize(np.eye(nodes[1]), (width, nodes[1]), interpolation=cv2.INTER_LINEAR)
     std = np.outer(np.linalg.norm(row_weights, axis=1), np.linalg.norm(col_weights, axis=0))
-    return nodes, (1.0 / std).astype(np.float32)
+    unit = (1.0 / std).astype(np.float32)
+    unit.flags.writeable = False  # cached: shared by every capture of that shape
+    return nodes, unit
 
 
 def _depth_edges(z: np.ndarray, config: DepthNoiseConfig) -> np.ndarray:

@@ -157,13 +157,14 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
     seconds added to `timing`. With `config.verify`, the unverified grasps come after every
     verified one."""
     start = time.perf_counter()
-    kept = np.flatnonzero([(m & (frame.depth > 0)).sum() >= config.min_mask_pixels for m in masks])
+    measured = frame.depth > 0
+    kept = np.flatnonzero([np.count_nonzero(m & measured) >= config.min_mask_pixels for m in masks])
     if config.mask_overlap is not None:
         kept = distinct_masks(masks, kept, config.mask_overlap, config.height_stride)
     masks = masks[kept]
     labels = np.zeros(frame.depth.shape, dtype=np.int32)
-    for k, mask in enumerate(masks, start=1):
-        labels[mask & (labels == 0)] = k
+    for k in range(len(masks), 0, -1):  # the last first, so a pixel of several masks keeps the first's id
+        labels[masks[k - 1]] = k
     stride = config.height_stride
     points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, stride, where=labels > 0)
     heights = object_heights(points, labels[::stride, ::stride], list(range(1, len(masks) + 1)))
@@ -196,7 +197,7 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         elif config.follow_target:
             border = config.follow_margin * frame.K[0, 0] / float(np.median(frame.depth[mask & (frame.depth > 0)]))
             view = following_view(base_view, mask, int(np.ceil(border)))
-        single = view.crop(separate_target(mask & (frame.depth > 0), frame.depth))  # Algorithm 1
+        single = view.crop(separate_target(mask & measured, frame.depth))  # Algorithm 1
         mask_view = view.crop(mask)
         timing["separation"] += time.perf_counter() - clock
         clock = time.perf_counter()

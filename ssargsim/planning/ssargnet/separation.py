@@ -26,12 +26,18 @@ def separate_target(mask: np.ndarray, depth: np.ndarray) -> np.ndarray:
     depth = np.asarray(depth, dtype=np.float32)
     if mask.shape != depth.shape or depth.ndim != 2:
         raise InputError(f"mask {mask.shape} and depth {depth.shape} must be the same (H, W) image")
-    target = np.where(mask, depth, 0.0).astype(np.float32)  # Algorithm 1, line 3: S_i = m_i · D
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        raise InputError("the mask covers no valid depth pixel; drop it or repair the depth image")
+    box = slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)  # outside it S_i is 0
+    target = np.where(mask[box], depth[box], 0.0).astype(np.float32)  # Algorithm 1, line 3: S_i = m_i · D
     valid = target > 0.0
     if not valid.any():
         raise InputError("the mask covers no valid depth pixel; drop it or repair the depth image")
     mean = np.float32(target[valid].mean())
-    return np.where((target > mean) | (target == 0.0), mean, target)  # lines 5-9
+    single = np.full(depth.shape, mean, dtype=np.float32)  # lines 5-9: zeros and deeper pixels take the mean
+    single[box] = np.where((target > mean) | (target == 0.0), mean, target)
+    return single
 
 
 def separate_targets(masks: np.ndarray, depth: np.ndarray) -> np.ndarray:
