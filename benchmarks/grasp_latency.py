@@ -9,7 +9,7 @@ median, 10th and 90th percentiles (ms) of --runs timed forward passes after --wa
 ones. Target: ARG-Net <= 25 ms. Run it on an idle machine: other processes on the same cores
 stall the thread team (a p90 far above the median shows it).
 
-    python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10]
+    python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10] [--variants plain folded bf16]
 """
 
 from __future__ import annotations
@@ -25,6 +25,9 @@ from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
 from ssargsim.perception.grasping.inference import fold_batch_norm
 from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.precision import inference
+
+VARIANTS = ("plain", "folded", "bf16")
+"""The forms timed: as built, batch norms folded, bfloat16 autocast."""
 
 MODELS = {
     "ARG-Net": ArgNetConfig(),
@@ -51,6 +54,8 @@ def main() -> None:
     parser.add_argument("--size", type=int, default=240)
     parser.add_argument("--runs", type=int, default=50)
     parser.add_argument("--warmup", type=int, default=10)
+    parser.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS),
+                        help="the forms to time (bf16 is emulated, and very slow, on a CPU without bfloat16 units)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -63,9 +68,10 @@ def main() -> None:
         models[name, "plain"] = model.to(memory_format=torch.channels_last)
         models[name, "folded"] = fold_batch_norm(model).to(memory_format=torch.channels_last)
     image = torch.rand(1, 1, args.size, args.size).mul_(2).sub_(1).to(memory_format=torch.channels_last)
-    calls = {key: (lambda model=model: model(image)) for key, model in models.items()}
-    for name in MODELS:
-        calls[name, "bf16"] = lambda model=models[name, "plain"]: _bfloat16(model, image)
+    calls = {key: (lambda model=model: model(image)) for key, model in models.items() if key[1] in args.variants}
+    if "bf16" in args.variants:
+        for name in MODELS:
+            calls[name, "bf16"] = lambda model=models[name, "plain"]: _bfloat16(model, image)
     for (name, variant), times in turns_ms(calls, args.runs, args.warmup).items():
         parameters = count_parameters(models[name, "plain"])
         p10, median, p90 = np.percentile(times, (10, 50, 90))
