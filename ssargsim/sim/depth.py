@@ -300,7 +300,9 @@ def _valid_median(frame: np.ndarray, kernel: int) -> tuple[np.ndarray, np.ndarra
 
     partial_r, partial_c = np.nonzero(n_valid < kernel * kernel - 0.5)
     if partial_r.size:
-        invalid_last = np.pad(np.where(valid > 0.0, frame, np.inf), kernel // 2, mode="edge")
+        half = kernel // 2  # borders replicate the edge pixels, as np.pad's "edge" mode
+        invalid_last = cv2.copyMakeBorder(np.where(valid > 0.0, frame, np.float32(np.inf)), half, half, half, half,
+                                          cv2.BORDER_REPLICATE)
         all_windows = np.lib.stride_tricks.sliding_window_view(invalid_last, (kernel, kernel))
         windows = all_windows[partial_r, partial_c].reshape(partial_r.size, kernel * kernel)
         windows.sort(axis=1)
