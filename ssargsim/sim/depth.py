@@ -107,9 +107,13 @@ def robust_depth(frames: Sequence[np.ndarray] | np.ndarray, kernel: int = 5) -> 
     result is 0 where none did. Borders replicate the edge pixels. `frames` is a (n, H, W) array,
     a sequence of (H, W) arrays, or one (H, W) array (n = 1).
     """
+    _check_kernel(kernel)
+    return _robust_mean(_check_frames(frames), kernel)
+
+
+def _check_kernel(kernel: int) -> None:
     if kernel < 1 or kernel % 2 == 0:
         raise InputError(f"kernel must be an odd window size >= 1 in px, got {kernel}.")
-    return _robust_mean(_check_frames(frames), kernel)
 
 
 def _robust_mean(frames: Sequence[np.ndarray], kernel: int) -> np.ndarray:
@@ -141,8 +145,7 @@ def capture_robust_depth(
         raise InputError(
             f"n_frames must be >= 1, got {n_frames}; Eq. 1 averages at least one frame."
         )
-    if kernel < 1 or kernel % 2 == 0:
-        raise InputError(f"kernel must be an odd window size >= 1 in px, got {kernel}.")
+    _check_kernel(kernel)
     model = _NoiseModel.build(depth_true, fx, config)
     return _robust_mean([_draw_frame(model, config, rng) for _ in range(n_frames)], kernel)  # clean by construction
 

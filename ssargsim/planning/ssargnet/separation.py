@@ -27,10 +27,8 @@ def separate_target(mask: np.ndarray, depth: np.ndarray) -> np.ndarray:
     if mask.shape != depth.shape or depth.ndim != 2:
         raise InputError(f"mask {mask.shape} and depth {depth.shape} must be the same (H, W) image")
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-    if rows.size == 0:
-        raise InputError("the mask covers no valid depth pixel; drop it or repair the depth image")
-    box = slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)  # outside it S_i is 0
-    target = np.where(mask[box], depth[box], 0.0).astype(np.float32)  # Algorithm 1, line 3: S_i = m_i · D
+    box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)) if rows.size else (slice(0), slice(0))
+    target = np.where(mask[box], depth[box], 0.0).astype(np.float32)  # line 3, S_i = m_i · D (0 outside the box)
     valid = target > 0.0
     if not valid.any():
         raise InputError("the mask covers no valid depth pixel; drop it or repair the depth image")
