@@ -30,8 +30,8 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator, Sequence
-from itertools import islice
 from dataclasses import dataclass
+from itertools import islice
 
 import numpy as np
 
@@ -195,7 +195,7 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         if network.view == "object":  # the network learnt a square around each target: feed it that
             view = object_view(mask, frame.depth, frame.K, network.object_view_m, network.size)
         elif config.follow_target:
-            border = config.follow_margin * frame.K[0, 0] / float(np.median(frame.depth[mask & (frame.depth > 0)]))
+            border = config.follow_margin * frame.K[0, 0] / float(np.median(frame.depth[mask & measured]))
             view = following_view(base_view, mask, int(np.ceil(border)))
         single = view.crop(separate_target(mask & measured, frame.depth))  # Algorithm 1
         mask_view = view.crop(mask)
