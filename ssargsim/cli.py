@@ -486,7 +486,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--object-view-m", type=_positive_float, default=0.25, help="side of the object view (m)")
     _tools_argument(q)
     q.add_argument("--seed", type=_int_at_least(0), default=0)
-    q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
+    q.add_argument("--workers", type=_int_at_least(1), default=1,
+                   help="scenes made at once: local processes (--executor local) or the CPUs of a local Ray instance")
     _executor_arguments(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)
@@ -499,7 +500,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--n", type=_int_at_least(1), required=True, help="images to write (at least), one a scene")
     _tools_argument(q)
     q.add_argument("--seed", type=_int_at_least(0), default=0)
-    q.add_argument("--workers", type=_int_at_least(1), default=1, help="CPUs of a local Ray instance (--executor ray)")
+    q.add_argument("--workers", type=_int_at_least(1), default=1,
+                   help="scenes made at once: local processes (--executor local) or the CPUs of a local Ray instance")
     _executor_arguments(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--out", type=_out_dir, required=True)

@@ -1,15 +1,21 @@
-"""Where work runs: this process, or Ray tasks on a local instance or a cluster (`--executor`).
+"""Where work runs: this process, a pool of local processes, or Ray tasks on a local instance or
+a cluster (`--executor`, `--workers`).
 
-`ordered_map` applies a module-level function to items in order, locally or as Ray tasks of one
-CPU each (a sliding window of them, so an endless item stream works), and yields the results in
-the items' order: a caller that writes files and logs as results come keeps its on-disk order
-and its resume logic, whatever the executor. Ray is optional (`pip install 'ssargsim[ray]'`).
+`ordered_map` applies a module-level function to items in order, in this process, in `workers`
+local processes, or as Ray tasks of one CPU each (a sliding window of tasks in flight, so an
+endless item stream works), and yields the results in the items' order: a caller that writes
+files and logs as results come keeps its on-disk order and its resume logic, whatever the
+executor. Ray is optional (`pip install 'ssargsim[ray]'`).
 """
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import sys
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any
 
 from ssargsim.errors import ConfigError, SsargsimError
@@ -49,17 +55,70 @@ def start_ray(address: str | None, workers: int) -> Any:
     return ray
 
 
+def share_cores(workers: int) -> None:
+    """A worker process's thread budget: its share of the cores, set before torch is imported (a
+    thread team per worker on all cores oversubscribes them and stalls the networks)."""
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    os.environ["OMP_NUM_THREADS"] = str(threads)
+    if "torch" in sys.modules:  # imported already (by a plug-in, say): its thread team is sized now
+        sys.modules["torch"].set_num_threads(threads)
+
+
+_worker_job: tuple[Callable[[Any, Any], Any], Any] | None = None
+"""A local pool worker's function and shared argument, set once by `_start_worker`."""
+
+
+def _start_worker(function: Callable[[Any, Any], Any], shared: Any, workers: int) -> None:
+    global _worker_job
+    share_cores(workers)
+    _worker_job = (function, shared)
+
+
+def _run_item(item: Any) -> Any:
+    assert _worker_job is not None, "a pool worker runs items only after _start_worker"
+    function, shared = _worker_job
+    return function(shared, item)
+
+
+def _local_pool_map(function: Callable[[Any, Any], Any], items: Iterable[Any], shared: Any,
+                    workers: int) -> Iterator[Any]:
+    context = multiprocessing.get_context("spawn")  # no forked copies of GL contexts or torch threads
+    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
+                               initargs=(function, shared, workers))
+    source = iter(items)
+    in_flight: deque[Future] = deque()
+    try:
+        while True:
+            while len(in_flight) < 2 * workers:
+                try:
+                    in_flight.append(pool.submit(_run_item, next(source)))
+                except StopIteration:
+                    break
+            if not in_flight:
+                return
+            yield in_flight.popleft().result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def ordered_map(function: Callable[[Any, Any], Any], items: Iterable[Any], shared: Any = None,
                 executor: str = "local", workers: int = 1, address: str | None = None) -> Iterator[Any]:
     """`function(shared, item)` for each item, results in the items' order.
 
-    With `ray`, `shared` goes once through the object store and at most twice as many tasks as
-    the instance has CPUs are in flight; a consumer that stops early cancels the rest.
+    `local` runs in this process when `workers` is 1, else in `workers` spawned processes, each
+    given `shared` once and its share of the cores (`share_cores`). With `ray`, `shared` goes once
+    through the object store. Either way at most twice as many items as there are workers (or
+    CPUs) are in flight, and a consumer that stops early cancels the rest.
     """
     check_executor(executor)
+    if workers < 1:
+        raise ConfigError(f"--workers {workers}: give at least 1")
     if executor == "local":
-        for item in items:
-            yield function(shared, item)
+        if workers == 1:
+            for item in items:
+                yield function(shared, item)
+        else:
+            yield from _local_pool_map(function, items, shared, workers)
         return
     ray = start_ray(address, workers)
     window = max(2, 2 * int(ray.cluster_resources().get("CPU", workers)))

@@ -1,5 +1,6 @@
 """The Ray executor on a local 2-CPU instance: attempt for attempt the local executor's records, a
-killed worker retried without a duplicate or a lost record, resume after the driver is killed."""
+killed worker retried without a duplicate or a lost record, resume after the driver is killed; the
+data sets of Ray tasks and of a local process pool equal to the file those of one process."""
 
 from __future__ import annotations
 
@@ -95,17 +96,21 @@ def _files(folder: Path) -> dict[str, bytes]:
             if p.is_file() and p.name not in ("dataset.json", "scenes.jsonl")}
 
 
-def test_data_sets_made_by_ray_tasks_are_the_local_ones(ray_instance, tmp_path):
+def test_data_sets_made_by_ray_tasks_or_local_processes_are_the_single_process_ones(ray_instance, tmp_path):
     from ssargsim.datasets.grasp_dataset import write_grasp_dataset
     from ssargsim.datasets.segmentation_dataset import write_segmentation_dataset
 
-    for executor in ("local", "ray"):
-        write_grasp_dataset(tmp_path / f"grasps_{executor}", "unknown", 3, seed=3, progress=False, executor=executor,
-                            workers=2)
-        write_segmentation_dataset(tmp_path / f"seg_{executor}", "unknown", "stacked", 2, seed=3, progress=False,
-                                   executor=executor, workers=2)
+    runs = {"local": ("local", 1), "pool": ("local", 2), "ray": ("ray", 2)}
+    for name, (executor, workers) in runs.items():
+        write_grasp_dataset(tmp_path / f"grasps_{name}", "unknown", 3, seed=3, progress=False, executor=executor,
+                            workers=workers)
+        write_segmentation_dataset(tmp_path / f"seg_{name}", "unknown", "stacked", 2, seed=3, progress=False,
+                                   executor=executor, workers=workers)
     for kind in ("grasps", "seg"):
-        local, remote = _files(tmp_path / f"{kind}_local"), _files(tmp_path / f"{kind}_ray")
-        assert local and local == remote
-        log = [json.loads(line)["scene"] for line in (tmp_path / f"{kind}_ray" / "scenes.jsonl").read_text().splitlines()]
-        assert log == sorted(log) == list(range(len(log)))  # written in scene order, none twice
+        single = _files(tmp_path / f"{kind}_local")
+        assert single
+        for name in ("pool", "ray"):
+            assert _files(tmp_path / f"{kind}_{name}") == single, name
+            log = [json.loads(line)["scene"]
+                   for line in (tmp_path / f"{kind}_{name}" / "scenes.jsonl").read_text().splitlines()]
+            assert log == sorted(log) == list(range(len(log)))  # written in scene order, none twice

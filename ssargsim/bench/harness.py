@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
-import sys
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -42,7 +41,7 @@ from ssargsim.control.executor import Executor
 from ssargsim.errors import SsargsimError
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
-from ssargsim.parallel import check_executor
+from ssargsim.parallel import check_executor, share_cores
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, GroundTruth, Observation, Privilege
 from ssargsim.planning.registry import make_planner, planner_factory, privileges
@@ -145,15 +144,6 @@ def run_round(
             if on_attempt:
                 on_attempt(record)
         return RoundResult(episode.attempts, episode.round_record(planner_name, privileged, end_reason))
-
-
-def _share_cores(workers: int) -> None:
-    """A pool worker's thread budget: its share of the cores, set before torch is imported (a
-    thread team per worker on all cores oversubscribes them and stalls the networks)."""
-    threads = max(1, (os.cpu_count() or 1) // workers)
-    os.environ["OMP_NUM_THREADS"] = str(threads)
-    if "torch" in sys.modules:  # imported already (by a plug-in, say): its thread team is sized now
-        sys.modules["torch"].set_num_threads(threads)
 
 
 def _round_job(args: tuple) -> RoundResult:
@@ -347,7 +337,7 @@ def run_benchmark(
                                  video_dir=video_dir), stream_attempts=True)
         else:
             context = multiprocessing.get_context("spawn")
-            with context.Pool(workers, initializer=_share_cores, initargs=(workers,)) as pool:
+            with context.Pool(workers, initializer=share_cores, initargs=(workers,)) as pool:
                 args = [(s, k, sd, planner_name, config, video_dir) for s, k, sd in pending]
                 for result in pool.imap_unordered(_round_job, args):
                     n_attempts += len(result.attempts)
