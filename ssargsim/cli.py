@@ -69,11 +69,17 @@ def _fraction(text: str) -> float:
     return value
 
 
-def _tools_argument(parser: argparse.ArgumentParser) -> None:
-    """`--tools N` of the data commands."""
+def _scene_data_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments `data grasps` and `data segmentation` share: tools, seed, workers, executor, output."""
     parser.add_argument("--tools", type=_int_at_least(0), default=0,
                         help="--objects pool: add this many tool-like procedural composites (a handle and a head; "
                              "ssargsim.datasets.procedural); 0: the pool as the shipped weights learnt it")
+    parser.add_argument("--seed", type=_int_at_least(0), default=0)
+    parser.add_argument("--workers", type=_int_at_least(1), default=1,
+                        help="scenes made at once: local processes (--executor local) or the CPUs of a local Ray instance")
+    _executor_arguments(parser)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--out", type=_out_dir, required=True)
 
 
 def _executor_arguments(parser: argparse.ArgumentParser) -> None:
@@ -484,13 +490,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="workspace: the paper's 240 x 240 view of the pile region; object: a square of "
                         "--object-view-m around each target")
     q.add_argument("--object-view-m", type=_positive_float, default=0.25, help="side of the object view (m)")
-    _tools_argument(q)
-    q.add_argument("--seed", type=_int_at_least(0), default=0)
-    q.add_argument("--workers", type=_int_at_least(1), default=1,
-                   help="scenes made at once: local processes (--executor local) or the CPUs of a local Ray instance")
-    _executor_arguments(q)
-    q.add_argument("--quiet", action="store_true", help="no progress bar")
-    q.add_argument("--out", type=_out_dir, required=True)
+    _scene_data_arguments(q)
     q.set_defaults(func=cmd_data_grasps)
     q = data.add_parser("segmentation", help="instance segmentation of piles in COCO format (resumable)")
     q.add_argument("--objects", choices=("pool", "similar", "unknown", "adversarial"), default="pool",
@@ -498,13 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--arrangement", choices=("adjacent", "stacked", "heaped", "mixed"), default="mixed",
                    help="heaped: stacked piles built as heaps (objects dropped one at a time onto the pile's top)")
     q.add_argument("--n", type=_int_at_least(1), required=True, help="images to write (at least), one a scene")
-    _tools_argument(q)
-    q.add_argument("--seed", type=_int_at_least(0), default=0)
-    q.add_argument("--workers", type=_int_at_least(1), default=1,
-                   help="scenes made at once: local processes (--executor local) or the CPUs of a local Ray instance")
-    _executor_arguments(q)
-    q.add_argument("--quiet", action="store_true", help="no progress bar")
-    q.add_argument("--out", type=_out_dir, required=True)
+    _scene_data_arguments(q)
     q.set_defaults(func=cmd_data_segmentation)
 
     p = sub.add_parser("train", help="train the networks (seeded, checkpointed, resumable)")
