@@ -13,6 +13,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 import sys
+import threading
+import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -55,13 +57,30 @@ def start_ray(address: str | None, workers: int) -> Any:
     return ray
 
 
-def share_cores(workers: int) -> None:
-    """A worker process's thread budget: its share of the cores, set before torch is imported (a
-    thread team per worker on all cores oversubscribes them and stalls the networks)."""
+PARENT_POLL_S = 1.0
+"""How often (s) a local worker process checks that the process that started it is alive."""
+
+
+def start_worker_process(workers: int) -> None:
+    """The initializer of a local worker process (of `ordered_map` or the benchmark's pool).
+
+    It takes its share of the cores, set before torch is imported (a thread team per worker on all
+    cores oversubscribes them and stalls the networks), and it exits within `PARENT_POLL_S` of its
+    parent's death: a driver killed by a signal runs no clean-up, and its workers would otherwise
+    go on computing for no one.
+    """
     threads = max(1, (os.cpu_count() or 1) // workers)
     os.environ["OMP_NUM_THREADS"] = str(threads)
     if "torch" in sys.modules:  # imported already (by a plug-in, say): its thread team is sized now
         sys.modules["torch"].set_num_threads(threads)
+    parent = os.getppid()
+
+    def exit_with_parent() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=exit_with_parent, name="exit-with-parent", daemon=True).start()
 
 
 _worker_job: tuple[Callable[[Any, Any], Any], Any] | None = None
@@ -70,7 +89,7 @@ _worker_job: tuple[Callable[[Any, Any], Any], Any] | None = None
 
 def _start_worker(function: Callable[[Any, Any], Any], shared: Any, workers: int) -> None:
     global _worker_job
-    share_cores(workers)
+    start_worker_process(workers)
     _worker_job = (function, shared)
 
 
@@ -106,7 +125,7 @@ def ordered_map(function: Callable[[Any, Any], Any], items: Iterable[Any], share
     """`function(shared, item)` for each item, results in the items' order.
 
     `local` runs in this process when `workers` is 1, else in `workers` spawned processes, each
-    given `shared` once and its share of the cores (`share_cores`). With `ray`, `shared` goes once
+    given `shared` once (`start_worker_process`). With `ray`, `shared` goes once
     through the object store. Either way at most twice as many items as there are workers (or
     CPUs) are in flight, and a consumer that stops early cancels the rest.
     """

@@ -41,7 +41,7 @@ from ssargsim.control.executor import Executor
 from ssargsim.errors import SsargsimError
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
-from ssargsim.parallel import check_executor, share_cores
+from ssargsim.parallel import check_executor, start_worker_process
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, GroundTruth, Observation, Privilege
 from ssargsim.planning.registry import make_planner, planner_factory, privileges
@@ -337,7 +337,7 @@ def run_benchmark(
                                  video_dir=video_dir), stream_attempts=True)
         else:
             context = multiprocessing.get_context("spawn")
-            with context.Pool(workers, initializer=share_cores, initargs=(workers,)) as pool:
+            with context.Pool(workers, initializer=start_worker_process, initargs=(workers,)) as pool:
                 args = [(s, k, sd, planner_name, config, video_dir) for s, k, sd in pending]
                 for result in pool.imap_unordered(_round_job, args):
                     n_attempts += len(result.attempts)
