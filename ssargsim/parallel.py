@@ -99,25 +99,25 @@ def _run_item(item: Any) -> Any:
     return function(shared, item)
 
 
-def _local_pool_map(function: Callable[[Any, Any], Any], items: Iterable[Any], shared: Any,
-                    workers: int) -> Iterator[Any]:
-    context = multiprocessing.get_context("spawn")  # no forked copies of GL contexts or torch threads
-    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
-                               initargs=(function, shared, workers))
+def _in_order(submit: Callable[[Any], Any], result: Callable[[Any], Any], cancel: Callable[[Any], Any],
+              items: Iterable[Any], window: int) -> Iterator[Any]:
+    """The results of `submit(item)` handles, in the items' order, with at most `window` in flight;
+    those still in flight when the consumer stops are cancelled."""
     source = iter(items)
-    in_flight: deque[Future] = deque()
+    in_flight: deque = deque()
     try:
         while True:
-            while len(in_flight) < 2 * workers:
+            while len(in_flight) < window:
                 try:
-                    in_flight.append(pool.submit(_run_item, next(source)))
+                    in_flight.append(submit(next(source)))
                 except StopIteration:
                     break
             if not in_flight:
                 return
-            yield in_flight.popleft().result()
+            yield result(in_flight.popleft())
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        for handle in in_flight:
+            cancel(handle)
 
 
 def ordered_map(function: Callable[[Any, Any], Any], items: Iterable[Any], shared: Any = None,
@@ -125,36 +125,25 @@ def ordered_map(function: Callable[[Any, Any], Any], items: Iterable[Any], share
     """`function(shared, item)` for each item, results in the items' order.
 
     `local` runs in this process when `workers` is 1, else in `workers` spawned processes, each
-    given `shared` once (`start_worker_process`). With `ray`, `shared` goes once
-    through the object store. Either way at most twice as many items as there are workers (or
-    CPUs) are in flight, and a consumer that stops early cancels the rest.
+    given `shared` once (`start_worker_process`). With `ray`, `shared` goes once through the
+    object store. Either way at most twice as many items as there are workers (or CPUs) are in
+    flight, and a consumer that stops early cancels the rest.
     """
     check_executor(executor)
     if workers < 1:
         raise ConfigError(f"--workers {workers}: give at least 1")
-    if executor == "local":
-        if workers == 1:
-            for item in items:
-                yield function(shared, item)
-        else:
-            yield from _local_pool_map(function, items, shared, workers)
-        return
-    ray = start_ray(address, workers)
-    window = max(2, 2 * int(ray.cluster_resources().get("CPU", workers)))
-    task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(function)
-    shared_ref = ray.put(shared)
-    source = iter(items)
-    in_flight: deque = deque()
-    try:
-        while True:
-            while len(in_flight) < window:
-                try:
-                    in_flight.append(task.remote(shared_ref, next(source)))
-                except StopIteration:
-                    break
-            if not in_flight:
-                return
-            yield ray.get(in_flight.popleft())
-    finally:
-        for ref in in_flight:
-            ray.cancel(ref)
+    if executor == "local" and workers == 1:
+        for item in items:
+            yield function(shared, item)
+    elif executor == "local":
+        context = multiprocessing.get_context("spawn")  # no forked copies of GL contexts or torch threads
+        with ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
+                                 initargs=(function, shared, workers)) as pool:
+            yield from _in_order(lambda item: pool.submit(_run_item, item), Future.result, Future.cancel,
+                                 items, 2 * workers)
+    else:
+        ray = start_ray(address, workers)
+        task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(function)
+        shared_ref = ray.put(shared)
+        yield from _in_order(lambda item: task.remote(shared_ref, item), ray.get, ray.cancel, items,
+                             max(2, 2 * int(ray.cluster_resources().get("CPU", workers))))
