@@ -126,6 +126,17 @@ def test_segmentation_ids_are_object_bodies(stacked_capture):
     assert cell.object_body_ids[max(ids) - 1] == body
 
 
+def test_timed_capture_is_the_capture_and_times_the_sensor_part(library, stacked_scene):
+    cell = build_cell(stacked_scene, library)
+    rig = CameraRig(cell.model, cell.camera_id, cell.config.camera, cell.geom_object_id)
+    plain = rig.capture(cell.data, np.random.default_rng(0))
+    timed, sensor_s = rig.capture_timed(cell.data, np.random.default_rng(0))
+    rig.close()
+    for name in ("rgb", "depth", "depth_true", "segmentation", "K", "T_base_camera"):
+        np.testing.assert_array_equal(getattr(timed, name), getattr(plain, name))
+    assert 0.0 < sensor_s < 60.0
+
+
 def test_robust_depth_is_close_to_truth(stacked_capture):
     _, capture = stacked_capture
     both = (capture.depth > 0) & (capture.depth_true > 0)

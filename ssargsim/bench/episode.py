@@ -123,11 +123,11 @@ class ClearingEpisode:
         return None
 
     def capture(self) -> tuple[Capture, float]:
-        """The D435i capture of the next attempt (seeded by scenario seed, round and attempt) and its wall time (s)."""
+        """The D435i capture of the next attempt (seeded by scenario seed, round and attempt) and the
+        wall time (s) of its sensor part (`CameraRig.capture_timed`)."""
         index = len(self.attempts)
-        t0 = time.perf_counter()
-        capture = self.rig.capture(self.cell.data, seeding.rng(Stream.CAPTURE, self.seed, self.round_index, index))
-        capture_time = time.perf_counter() - t0
+        rng = seeding.rng(Stream.CAPTURE, self.seed, self.round_index, index)
+        capture, capture_time = self.rig.capture_timed(self.cell.data, rng)
         if self.recorder:
             self.recorder.key_frame(self.cell.data, index, "before")
         return capture, capture_time

@@ -79,6 +79,8 @@ class AttemptRecord:
     target_load: tuple[int, ...] = ()
     """Ground truth, recorded only: the remaining objects resting on the target at the capture."""
     capture_time_s: float = field(default=0.0, compare=False)
+    """Wall time of the sensor's part of the capture: the RGB-D render and Eq. 1 over its frames
+    (the ground-truth segmentation the harness renders beside it is not counted)."""
     planning_time_s: float = field(default=0.0, compare=False)
     """Wall time of `planner.plan` and of drawing the candidates tried from a lazy plan (including
     any privileged rollouts)."""

@@ -6,6 +6,7 @@ Camera frame: OpenCV convention (x right, y down, z forward along the view), met
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -138,15 +139,26 @@ class CameraRig:
 
     def capture(self, data: mujoco.MjData, rng: np.random.Generator) -> Capture:
         """RGB, robust depth (Eq. 1 over `depth_frames` seeded noise draws) and segmentation."""
+        return self.capture_timed(data, rng)[0]
+
+    def capture_timed(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[Capture, float]:
+        """The capture and the wall time (s) of its sensor part, the RGB-D render and Eq. 1.
+
+        That part is what a D435i delivers; the ground-truth segmentation rendered after it is the
+        simulator's own record (no camera gives it), so its time is left out.
+        """
+        start = time.perf_counter()
         rgb, depth_true = self.render_rgbd(data)
         depth = capture_robust_depth(
             depth_true, self.config.fx, self.config.depth_frames, self.config.noise, rng, kernel=self.config.median_kernel
         )
-        return Capture(
+        sensor_time = time.perf_counter() - start
+        capture = Capture(
             rgb=rgb,
-            depth=depth.astype(np.float32),
+            depth=depth,
             depth_true=depth_true,
             segmentation=self.render_segmentation(data),
             K=self.K.copy(),
             T_base_camera=camera_pose(self.model, data, self.camera_id),
         )
+        return capture, sensor_time

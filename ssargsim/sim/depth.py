@@ -205,9 +205,9 @@ def _draw_frame(
         smooth *= model.smooth_sigma
         noisy += smooth
     dropped = model.edge_idx[rng.random(model.edge_idx.size) < config.edge_drop_prob]
-    invalid = ~(model.valid & _in_range(noisy, config))
-    invalid.ravel()[dropped] = True
-    noisy[invalid] = 0.0
+    keep = model.valid & _in_range(noisy, config)
+    np.put(keep, dropped, False)
+    np.copyto(noisy, np.float32(0.0), where=~keep)
     return noisy
 
 
@@ -246,8 +246,9 @@ def _check_frames(frames: Sequence[np.ndarray] | np.ndarray) -> list[np.ndarray]
 
 
 def _in_range(depth: np.ndarray, config: DepthNoiseConfig) -> np.ndarray:
+    """Finite and within [min_range_m, max_range_m] (NaN and +-inf fail both comparisons)."""
     with np.errstate(invalid="ignore"):
-        return np.isfinite(depth) & (depth >= config.min_range_m) & (depth <= config.max_range_m)
+        return (depth >= config.min_range_m) & (depth <= config.max_range_m)
 
 
 @functools.lru_cache(maxsize=8)
@@ -274,8 +275,8 @@ def _smooth_field_grid(
 def _depth_edges(z: np.ndarray, config: DepthNoiseConfig) -> np.ndarray:
     """Pixels within edge_dilation_px of a 4-neighbour jump > edge_threshold_m (m); holes count."""
     edges = np.zeros(z.shape, dtype=np.uint8)
-    jump_x = np.abs(np.diff(z, axis=1)) > config.edge_threshold_m
-    jump_y = np.abs(np.diff(z, axis=0)) > config.edge_threshold_m
+    jump_x = cv2.absdiff(z[:, 1:], z[:, :-1]) > config.edge_threshold_m  # |np.diff|, in one pass
+    jump_y = cv2.absdiff(z[1:], z[:-1]) > config.edge_threshold_m
     edges[:, 1:] |= jump_x
     edges[:, :-1] |= jump_x
     edges[1:, :] |= jump_y
@@ -301,19 +302,20 @@ def _valid_median(frame: np.ndarray, kernel: int) -> tuple[np.ndarray, np.ndarra
     else:
         median = ndimage.median_filter(frame, size=kernel, mode="nearest")
 
-    partial_r, partial_c = np.nonzero(n_valid < kernel * kernel - 0.5)
-    if partial_r.size:
+    partial = np.flatnonzero(n_valid < kernel * kernel - 0.5)  # flat indices, row-major
+    if partial.size:
         half = kernel // 2  # borders replicate the edge pixels, as np.pad's "edge" mode
-        invalid_last = cv2.copyMakeBorder(np.where(valid > 0.0, frame, np.float32(np.inf)), half, half, half, half,
-                                          cv2.BORDER_REPLICATE)
-        all_windows = np.lib.stride_tricks.sliding_window_view(invalid_last, (kernel, kernel))
-        windows = all_windows[partial_r, partial_c].reshape(partial_r.size, kernel * kernel)
+        padded = cv2.copyMakeBorder(frame, half, half, half, half, cv2.BORDER_REPLICATE)
+        rows, cols = np.divmod(partial, frame.shape[1])
+        windows = np.lib.stride_tricks.sliding_window_view(padded, (kernel, kernel))[rows, cols]
+        windows = windows.reshape(partial.size, kernel * kernel)
+        windows[windows <= 0.0] = np.inf  # invalid values sort last (frames are clean: 0 = invalid)
         windows.sort(axis=1)
-        k = np.rint(n_valid[partial_r, partial_c]).astype(np.int64)
+        k = np.rint(n_valid.ravel()[partial]).astype(np.int64)
         row_start = np.arange(0, windows.size, kernel * kernel)
         lower = windows.ravel()[row_start + np.maximum(k - 1, 0) // 2]
         upper = windows.ravel()[row_start + k // 2]
         values = 0.5 * (lower + upper)
         values[k == 0] = 0.0
-        median[partial_r, partial_c] = values
+        np.put(median, partial, values)
     return median, n_valid > 0.5
