@@ -152,7 +152,7 @@ def test_resume_after_a_kill_gives_the_same_summary(scenario, reference, tmp_pat
     (tmp_path / "run.json").write_text((ref_out / "run.json").read_text())
     summary = run_benchmark([scenario], "oracle", tmp_path, progress=False)
     drop = ("mean_planning_time_s", "median_planning_time_s", "mean_execution_time_s", "cycle_time_median_s",
-            "by_scenario", "table")
+            "capture_time_median_s", "execution_time_median_s", "by_scenario", "table")
     assert {k: v for k, v in summary.items() if k not in drop} == {k: v for k, v in ref_summary.items() if k not in drop}
     assert [_strip(a) for a in RunFolder(tmp_path).attempts()] == [_strip(a) for a in ref_attempts]
 

@@ -279,9 +279,15 @@ def test_response_times_come_from_the_planners_stage_times() -> None:
     clocked = [replace(a, capture_time_s=0.2, planning_time_s=0.3 + 0.1 * k, execution_time_s=0.4)
                for k, a in enumerate(attempts)]
     cycles = [0.9 + 0.1 * k for k, a in enumerate(attempts) if a.executed]
-    assert summarize(clocked, rounds)["cycle_time_median_s"] == pytest.approx(float(np.median(cycles)))
+    clocked_summary = summarize(clocked, rounds)
+    assert clocked_summary["cycle_time_median_s"] == pytest.approx(float(np.median(cycles)))
+    assert clocked_summary["capture_time_median_s"] == pytest.approx(0.2)
+    assert clocked_summary["execution_time_median_s"] == pytest.approx(0.4)
     untimed = summarize(attempts, rounds)
     assert untimed["response_time_median_s"] is None and untimed["response_stage_share"] == {}
+    assert untimed["torch_threads"] == []  # no network ran
+    threaded = [replace(r, torch_threads=2 - k % 2) for k, r in enumerate(rounds)]
+    assert summarize(attempts, threaded)["torch_threads"] == sorted({2 - k % 2 for k in range(len(rounds))})
 
 
 def test_target_choice_counts_the_highest_lower_and_loaded_targets() -> None:

@@ -9,6 +9,7 @@ the round is over.
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -224,5 +225,6 @@ class ClearingEpisode:
             scene={"stats": self.scene.stats, "graspable_poses": self.scene.graspable_poses,
                    "friction_scale": self.scene.friction_scale, "stacking": self.scene.stacking},
             generation_time_s=self.generation_time_s, wall_time_s=time.perf_counter() - self._start,
+            torch_threads=sys.modules["torch"].get_num_threads() if "torch" in sys.modules else None,
         )
 

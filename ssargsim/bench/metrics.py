@@ -153,7 +153,10 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "mean_execution_time_s": _mean([a.execution_time_s for a in executed]),
         "response_time_median_s": _percentile(response, 50),
         "response_time_p95_s": _percentile(response, 95),
+        "capture_time_median_s": _percentile([a.capture_time_s for a in executed], 50),
+        "execution_time_median_s": _percentile([a.execution_time_s for a in executed], 50),
         "cycle_time_median_s": _percentile([a.capture_time_s + a.planning_time_s + a.execution_time_s for a in executed], 50),
+        "torch_threads": sorted({r.torch_threads for r in rounds if r.torch_threads is not None}),
         "response_stage_share": {stage: _ratio(sum(a.response_timing_s.get(stage, 0.0) for a in timed), sum(response))
                                  for stage in sorted({k for a in timed for k in a.response_timing_s} - {"response"})},
     }

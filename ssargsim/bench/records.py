@@ -154,6 +154,9 @@ class RoundRecord:
     """The scene's generation options and statistics (friction scale, graspable poses, ...)."""
     generation_time_s: float = field(default=0.0, compare=False)
     wall_time_s: float = field(default=0.0, compare=False)
+    torch_threads: int | None = field(default=None, compare=False)
+    """torch's thread count in the process that ran the round (the networks' share of the cores,
+    which their times depend on); None when torch was not loaded there, or in runs written before it."""
 
     @property
     def key(self) -> tuple[str, int]:
