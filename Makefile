@@ -21,7 +21,7 @@ demo: $(VENV)/.installed
 	$(VENV)/bin/ssargsim demo --out out/demo
 
 test: $(VENV)/.installed
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q --durations=15  # the slowest tests, to keep the suite fast
 
 clean:
 	rm -rf $(VENV) out

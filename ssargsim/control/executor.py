@@ -186,6 +186,7 @@ class Executor:
         code[np.isin(m.geom_bodyid, cell.robot_body_ids)] = -1
         code[cell.table_geom_id] = -2
         self._geom_code = code
+        self._is_robot = code == -1
         self._bodies = cell.object_body_ids.astype(int)  # an empty cell gives a float array
         self._linvel_dofs = cell.object_dof_adr[:, None] + np.arange(3)[None, :]
         self._robot_qpos = m.jnt_qposadr[np.flatnonzero(np.isin(m.jnt_bodyid, cell.robot_body_ids))]
@@ -384,8 +385,9 @@ class Executor:
         d.ctrl[self.cell.gripper_actuator_id] = gripper_ctrl
         feedforward = (self._kv * qd_target + d.qfrc_bias[self._arm_dof]) / self._kp
         previous, delta, n = state.q_cmd, q_target - state.q_cmd, self._substeps
-        for j in range(1, n + 1):
-            d.ctrl[self._arm_act] = previous + (j / n) * delta + feedforward
+        ramp = previous + (np.arange(1, n + 1)[:, None] / n) * delta + feedforward  # row j - 1: substep j
+        for targets in ramp:
+            d.ctrl[self._arm_act] = targets
             mujoco.mj_step(m, d)
             if d.ncon:
                 self._record_contacts()
@@ -407,13 +409,12 @@ class Executor:
             self._state.callback(self.cell.data, phase)
 
     def _record_contacts(self) -> None:
-        state = self._state
-        pairs = self._geom_code[self.cell.data.contact.geom]
-        robot = pairs == -1
-        touching = robot[:, 0] | robot[:, 1]
-        if not touching.any():
+        geom = self.cell.data.contact.geom
+        if not self._is_robot[geom].any():  # most steps: the robot touches nothing
             return
-        other = np.where(robot[:, 0], pairs[:, 1], pairs[:, 0])[touching]
+        state, pairs = self._state, self._geom_code[geom]
+        robot = pairs == -1
+        other = np.where(robot[:, 0], pairs[:, 1], pairs[:, 0])[robot[:, 0] | robot[:, 1]]
         if (other == -2).any():
             state.table_contact = True
         if state.watch_objects:  # with no target (None) every object touched counts
