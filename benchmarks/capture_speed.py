@@ -4,7 +4,8 @@ For the first frame of each Table III group (the quick profile's round: the smal
 `--repeats` runs each: the RGB-D render, Eq. 1 over the configured frames (the noise draws and the
 robust depth), the sensor's part as the harness records it (`CameraRig.capture_timed`: render +
 Eq. 1), the ground-truth segmentation render (not counted in the capture time), and the whole
-`CameraRig.capture`. Rendering uses llvmpipe's own threads (LP_NUM_THREADS); Eq. 1 runs on one.
+`CameraRig.capture`; the timed parts take turns, call by call (`timing.turns_ms`). Rendering uses
+llvmpipe's own threads (LP_NUM_THREADS); Eq. 1 runs on one.
 
     MUJOCO_GL=egl python benchmarks/capture_speed.py [--repeats 7] [--seed-offset 0]
 """
@@ -12,8 +13,8 @@ Eq. 1), the ground-truth segmentation render (not counted in the capture time), 
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -26,17 +27,10 @@ from ssargsim.sim.depth import capture_robust_depth
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenes import build_cell, generate_scene
 
+sys.path.insert(0, str(Path(__file__).parent))
+from timing import turns_ms  # noqa: E402
+
 PARTS = ("render RGB-D", "Eq. 1", "sensor (recorded)", "ground-truth render", "whole capture")
-
-
-def median_ms(function: Callable[[], object], repeats: int) -> float:
-    """Median wall time of `repeats` calls, ms."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return 1e3 * float(np.median(times))
 
 
 def main() -> None:
@@ -58,14 +52,16 @@ def main() -> None:
 
         rig.capture(cell.data, rng())  # warm-up: GL buffers, the smooth field's grid
         _, depth_true = rig.render_rgbd(cell.data)
-        row = [
-            median_ms(lambda: rig.render_rgbd(cell.data), args.repeats),
-            median_ms(lambda: capture_robust_depth(depth_true, camera.fx, camera.depth_frames, camera.noise, rng(),
-                                                   kernel=camera.median_kernel), args.repeats),
-            1e3 * float(np.median([rig.capture_timed(cell.data, rng())[1] for _ in range(args.repeats)])),
-            median_ms(lambda: rig.render_segmentation(cell.data), args.repeats),
-            median_ms(lambda: rig.capture(cell.data, rng()), args.repeats),
-        ]
+        times = turns_ms({
+            "render": lambda: rig.render_rgbd(cell.data),
+            "eq1": lambda: capture_robust_depth(depth_true, camera.fx, camera.depth_frames, camera.noise, rng(),
+                                                kernel=camera.median_kernel),
+            "truth": lambda: rig.render_segmentation(cell.data),
+            "whole": lambda: rig.capture(cell.data, rng()),
+        }, args.repeats, warmup=0)
+        sensor = 1e3 * float(np.median([rig.capture_timed(cell.data, rng())[1] for _ in range(args.repeats)]))
+        row = [float(np.median(times["render"])), float(np.median(times["eq1"])), sensor,
+               float(np.median(times["truth"])), float(np.median(times["whole"]))]
         rig.close()
         rows.append(row)
         print(f"| {scenario.name} ({len(cell.objects)} objects) | " + " | ".join(f"{v:.0f}" for v in row) + " |")
