@@ -4,10 +4,16 @@ Batch 1, 1-channel 240x240 input, channels_last, eval mode under torch.inference
 thread count fixed (2 by default); each model as built and with its batch norms folded into
 the convolutions (fold_batch_norm), and as built under bfloat16 CPU autocast
 (`ssargsim.perception.precision`; `--precision bfloat16` of the planners and evaluations), all
-taking turns run by run. Prints parameters and the
-median, 10th and 90th percentiles (ms) of --runs timed forward passes after --warmup untimed
-ones. Target: ARG-Net <= 25 ms. Run it on an idle machine: other processes on the same cores
-stall the thread team (a p90 far above the median shows it).
+taking turns run by run. Prints parameters, multiply-accumulates per forward pass (torch's
+FlopCounterMode, halved) and the median, 10th and 90th percentiles (ms) of --runs timed forward
+passes after --warmup untimed ones. Target: ARG-Net <= 25 ms.
+
+It also times the host's float32 matrix product (2048 x 2048, the same threads; the best of 10)
+and prints, per model, the time its multiply-accumulates take at that rate: a float32
+convolution network seldom runs faster than the host's best matrix product, so that time is a
+floor no float32 implementation of the same network is likely to beat on the host. Run it on an
+idle machine: other processes on the same cores stall the thread team (a p90 far above the
+median shows it).
 
     python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10] [--variants plain folded bf16]
 """
@@ -18,6 +24,7 @@ import argparse
 
 import numpy as np
 import torch
+from torch.utils.flop_counter import FlopCounterMode
 
 from timing import turns_ms
 
@@ -43,6 +50,21 @@ def latency_ms(models: dict[tuple[str, str], torch.nn.Module], image: torch.Tens
     return turns_ms({key: (lambda model=model: model(image)) for key, model in models.items()}, runs, warmup)
 
 
+def multiply_accumulates(model: torch.nn.Module, image: torch.Tensor) -> int:
+    """Multiply-accumulates of one forward pass (half of torch's FLOP count)."""
+    with torch.inference_mode(), FlopCounterMode(display=False) as counter:
+        model(image)
+    return counter.get_total_flops() // 2
+
+
+def matmul_rate(size: int = 2048, repeats: int = 10) -> float:
+    """The host's float32 matrix-product rate (multiply-accumulates per second): the best of
+    `repeats` products of two size x size matrices on torch's current threads."""
+    a, b = torch.randn(size, size), torch.randn(size, size)
+    best = min(turns_ms({"mm": lambda: a @ b}, repeats, 3)["mm"])
+    return size**3 / (best / 1e3)
+
+
 def _bfloat16(model: torch.nn.Module, image: torch.Tensor) -> object:
     with inference("bfloat16"):
         return model(image)
@@ -61,7 +83,10 @@ def main() -> None:
     torch.manual_seed(0)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch 1, 1 x {args.size} x {args.size}, "
           f"channels_last, median (ms) of {args.runs} after {args.warmup} warm-up runs")
-    print(f"{'model':12s} {'parameters':>11s} {'MB (fp32)':>10s} {'BN':>7s} {'median':>7s} {'p10':>7s} {'p90':>7s}")
+    rate = matmul_rate()
+    print(f"float32 matrix product (2048 x 2048): {rate / 1e9:.1f} GMAC/s; 'floor' = GMAC at that rate")
+    print(f"{'model':12s} {'parameters':>11s} {'MB (fp32)':>10s} {'GMAC':>6s} {'floor':>6s} {'BN':>7s} "
+          f"{'median':>7s} {'p10':>7s} {'p90':>7s}")
     models = {}
     for name, config in MODELS.items():
         model = build_network(config).eval()
@@ -74,8 +99,10 @@ def main() -> None:
             calls[name, "bf16"] = lambda model=models[name, "plain"]: _bfloat16(model, image)
     for (name, variant), times in turns_ms(calls, args.runs, args.warmup).items():
         parameters = count_parameters(models[name, "plain"])
+        macs = multiply_accumulates(models[name, "plain"], image)
         p10, median, p90 = np.percentile(times, (10, 50, 90))
-        print(f"{name:12s} {parameters:11,d} {4 * parameters / 1e6:10.2f} {variant:>7s} {median:7.1f} {p10:7.1f} {p90:7.1f}")
+        print(f"{name:12s} {parameters:11,d} {4 * parameters / 1e6:10.2f} {macs / 1e9:6.2f} {1e3 * macs / rate:6.1f} "
+              f"{variant:>7s} {median:7.1f} {p10:7.1f} {p90:7.1f}")
 
 if __name__ == "__main__":
     main()
