@@ -97,9 +97,10 @@ def main() -> None:
     if "bf16" in args.variants:
         for name in MODELS:
             calls[name, "bf16"] = lambda model=models[name, "plain"]: _bfloat16(model, image)
+    macs_of = {name: multiply_accumulates(models[name, "plain"], image) for name in MODELS}
     for (name, variant), times in turns_ms(calls, args.runs, args.warmup).items():
         parameters = count_parameters(models[name, "plain"])
-        macs = multiply_accumulates(models[name, "plain"], image)
+        macs = macs_of[name]
         p10, median, p90 = np.percentile(times, (10, 50, 90))
         print(f"{name:12s} {parameters:11,d} {4 * parameters / 1e6:10.2f} {macs / 1e9:6.2f} {1e3 * macs / rate:6.1f} "
               f"{variant:>7s} {median:7.1f} {p10:7.1f} {p90:7.1f}")
