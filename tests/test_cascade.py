@@ -224,6 +224,7 @@ def test_ss_argnet_plans_a_cycle_on_ss_net_masks(tmp_path):
     observation = Observation(frame.rgb, frame.depth, K, T_BASE_CAMERA, (0.0, 0.0), (0.1, 0.08))
     planner = planner_factory("ss-argnet")(segmentation_weights=path, network=_network())
     assert planner.segmenter.masks(observation).shape[1:] == frame.depth.shape
+    assert planner.weights == {"segmentation": path}  # the grasp network was given, not read from a file
     grasps = list(planner.plan(observation))
     assert all(g.info["timing"]["segmentation"] > 0 for g in grasps)
 

@@ -1,5 +1,6 @@
 """The clearing harness: records, resume, workers, what planners see, honest failure accounting."""
 
+import hashlib
 import json
 from dataclasses import replace
 
@@ -18,7 +19,7 @@ from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Privilege
-from ssargsim.planning.registry import available_planners, make_planner, register_planner
+from ssargsim.planning.registry import available_planners, make_planner, register_planner, weights_files
 from ssargsim.sim.camera import CameraRig
 from ssargsim.sim.objects import ObjectLibrary
 from ssargsim.sim.scenario import load_scenario_file
@@ -67,6 +68,20 @@ class Nothing:
 class Raises:
     def plan(self, observation):
         raise RuntimeError("my planner has a bug")
+
+
+@register_planner("test-weighted")
+class Weighted:
+    """Plans nothing, with a network file (`WEIGHTS`, set by the test)."""
+
+    WEIGHTS = None
+
+    @property
+    def weights(self):
+        return {"grasp": Weighted.WEIGHTS}
+
+    def plan(self, observation):
+        return []
 
 
 @register_planner("test-bare-table")
@@ -197,6 +212,32 @@ def test_a_different_run_in_the_same_folder_is_refused(scenario, reference):
     out, _ = reference
     with pytest.raises(SsargsimError, match="different configuration"):
         run_benchmark([replace(scenario, seed=12)], "oracle", out, progress=False)
+
+
+def test_a_run_records_its_weights_and_refuses_to_resume_with_others(scenario, tmp_path, monkeypatch):
+    weights = tmp_path / "net.pt"
+    weights.write_bytes(b"one")
+    monkeypatch.setattr(Weighted, "WEIGHTS", weights)
+    out, short = tmp_path / "run", replace(scenario, consecutive_failure_limit=1)
+    run_benchmark([short], "test-weighted", out, rounds=1, progress=False)
+    run = json.loads((out / "run.json").read_text())
+    assert run["config"]["weights"] == {"grasp": {"file": "net.pt", "sha256": hashlib.sha256(b"one").hexdigest()}}
+    weights.write_bytes(b"two")
+    with pytest.raises(SsargsimError, match="other weights"):
+        run_benchmark([short], "test-weighted", out, rounds=1, progress=False)
+    del run["config"]["weights"]  # as a run.json written before weights were recorded: not checked
+    (out / "run.json").write_text(json.dumps(run))
+    before = (out / "attempts.jsonl").read_text()
+    run_benchmark([short], "test-weighted", out, rounds=1, progress=False)
+    assert (out / "attempts.jsonl").read_text() == before
+
+
+def test_a_planner_without_weights_records_none_and_bad_weights_fail(reference):
+    out, _ = reference
+    assert json.loads((out / "run.json").read_text())["config"]["weights"] == {}
+    bad = type("Bad", (), {"weights": ["a.pt"]})()
+    with pytest.raises(UnknownPlannerError, match="mapping of role"):
+        weights_files(bad)
 
 
 def test_bad_arguments_fail_before_writing(scenario, tmp_path):

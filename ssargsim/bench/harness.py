@@ -6,11 +6,14 @@ A run writes, in its output folder, as it happens:
     rounds.jsonl     one `RoundRecord` per finished round
     summary.json/.md the metrics (ssargsim.bench.metrics) over the finished rounds
     objects.md       per object: rounds, successes, failed attempts aimed at it, lost, left
-    run.json         config (cell, camera, executor, generation), planner and its privileges,
-                     seeds, every commit the run ran under, versions
+    run.json         config (cell, camera, executor, generation), planner, its privileges and
+                     the digests of its weights files, seeds, every commit the run ran under,
+                     versions
 Re-running the same command on the same folder resumes: finished rounds are kept, the round in
 flight when a run died is redone from scratch. Each round depends only on (scenario, round,
-seed), never on the worker that ran it.
+seed), never on the worker that ran it. A folder is resumed only with the configuration and
+the weights it was started with (a run recorded before weights were recorded is not checked for
+them).
 
 What a planner gets is decided here: the observation holds the images, K and T_base_camera;
 ground truth and simulator rollouts only for the privileges the planner declares
@@ -35,7 +38,7 @@ from ssargsim.bench.candidates import Candidates
 from ssargsim.bench.config import HarnessConfig
 from ssargsim.bench.distributed import ray_rounds
 from ssargsim.bench.episode import ClearingEpisode, resolve_target
-from ssargsim.provenance import provenance
+from ssargsim.provenance import file_digest, provenance
 from ssargsim.bench.records import AttemptRecord, RoundRecord
 from ssargsim.control.executor import Executor
 from ssargsim.errors import SsargsimError
@@ -44,7 +47,7 @@ from ssargsim.outcomes import Outcome
 from ssargsim.parallel import check_executor, start_worker_process
 from ssargsim.planning.context import PlannerContext
 from ssargsim.planning.observation import Feedback, GroundTruth, Observation, Privilege
-from ssargsim.planning.registry import make_planner, planner_factory, privileges
+from ssargsim.planning.registry import make_planner, planner_factory, privileges, weights_files
 from ssargsim.sim.camera import Capture
 from ssargsim.sim.cell import Cell
 from ssargsim.sim.objects import ObjectLibrary
@@ -240,6 +243,12 @@ def _recorded_config(run_config: dict) -> dict:
     return {**run_config, "harness": harness, "scenarios": scenarios}
 
 
+def weights_record(planner: object) -> dict[str, dict[str, str]]:
+    """The weights files a planner runs, by role: file name and SHA-256 of its bytes."""
+    return {role: {"file": path.name, "sha256": file_digest(path)}
+            for role, path in sorted(weights_files(planner).items())}
+
+
 def run_benchmark(
     scenarios: list[Scenario],
     planner_name: str,
@@ -282,13 +291,21 @@ def run_benchmark(
         "seed": seed,
         "round_seeds": [{"scenario": s.name, "round": k, "seed": sd} for s, k, sd in jobs],
         "harness": _config_dict(config),
+        "weights": weights_record(planner),
     }
     run_path = folder.out / "run.json"
     now = provenance()
     commits = []
     if run_path.exists():
         previous = json.loads(run_path.read_text())
-        if _recorded_config(previous.get("config") or {}) != run_config:
+        recorded = _recorded_config(previous.get("config") or {})
+        if recorded.get("weights", run_config["weights"]) != run_config["weights"]:
+            raise SsargsimError(
+                f"{folder.out} holds a run of {planner_name} with other weights (recorded "
+                f"{recorded['weights']}, now {run_config['weights']}); finish it with the recorded "
+                "weights (SSARGSIM_WEIGHTS_DIR), or choose another --out"
+            )
+        if {**recorded, "weights": run_config["weights"]} != run_config:
             raise SsargsimError(
                 f"{folder.out} holds a run with a different configuration; resume it with the same "
                 "command, or choose another --out"

@@ -54,6 +54,11 @@ class GRConvNetPlanner:
         self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
         self._misses: list[np.ndarray] = []
 
+    @property
+    def weights(self) -> dict[str, Path]:
+        """The grasp network's file (the harness records its digest)."""
+        return {"grasp": self.network.path} if self.network.path is not None else {}
+
     def feedback(self, feedback: Feedback) -> None:
         """Harness hook: remembers where (base frame) an executed grasp failed."""
         if (point := failed_surface_point(feedback)) is not None:

@@ -12,7 +12,9 @@ Register your own without touching the harness:
 
 Planners can also live in your own module: `--planner mypackage.module:ClassName`.
 Optional members: `privileges` (a frozenset of `Privilege`; empty by default: the planner sees
-only what a real robot sees) and `feedback(feedback: Feedback)`, called after every cycle.
+only what a real robot sees), `feedback(feedback: Feedback)`, called after every cycle, and
+`weights` (a mapping of role, e.g. "segmentation", to the file of a network the planner runs: the
+harness records each file's digest and refuses to resume a run with other weights).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import importlib
 import inspect
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 from ssargsim.errors import UnknownPlannerError
@@ -99,6 +102,17 @@ def degrees_of_freedom(name: str) -> int:
     if dof not in (4, 6, 7):
         raise UnknownPlannerError(f"planner {name!r} declares dof = {dof!r}; use 4, 6 or 7")
     return dof
+
+
+def weights_files(planner: object) -> dict[str, Path]:
+    """The weights files a planner declares (`weights`: role -> path; empty by default)."""
+    declared = getattr(planner, "weights", {})
+    try:
+        return {str(role): Path(path) for role, path in dict(declared).items()}
+    except (TypeError, ValueError) as error:
+        raise UnknownPlannerError(
+            f"{type(planner).__name__}.weights = {declared!r} is not a mapping of role to file path: {error}"
+        ) from None
 
 
 def privileges(planner: object) -> frozenset[Privilege]:

@@ -97,6 +97,11 @@ class SSNetSegmenter:
         self.network = load_segmentation_network(resolve_segmentation_weights(str(weights)), precision)
         self.score_threshold = score_threshold
 
+    @property
+    def weights(self) -> dict[str, Path]:
+        """The segmentation network's file (the harness records its digest)."""
+        return {"segmentation": self.network.path} if self.network.path is not None else {}
+
     def masks(self, observation: Observation) -> np.ndarray:
         return self.network.segment(observation.rgb, observation.depth,
                                     score_threshold=self.score_threshold).masks.masks
@@ -126,6 +131,12 @@ class CascadePlanner:
         self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)), self.context.precision)
         self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
         self._misses: list[np.ndarray] = []
+
+    @property
+    def weights(self) -> dict[str, Path]:
+        """The files of the networks it runs, by role (the harness records their digests)."""
+        grasp = {"grasp": self.network.path} if self.network.path is not None else {}
+        return {**getattr(self.segmenter, "weights", {}), **grasp}
 
     def feedback(self, feedback: Feedback) -> None:
         """Harness hook: remembers where (base frame) an executed grasp failed, so that a target
