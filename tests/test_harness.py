@@ -199,6 +199,7 @@ def test_a_run_recorded_before_a_setting_existed_resumes_at_its_default(scenario
     run = json.loads((out / "run.json").read_text())
     del run["config"]["harness"]["precision"]  # as a run.json written before `precision` existed
     del run["config"]["scenarios"][0]["stacking"]  # ... and before the scenario key `stacking`
+    del run["config"]["harness"]["generation"]["heap_support"]  # ... and a nested generation setting
     (out / "run.json").write_text(json.dumps(run))
     run_benchmark([scenario], "oracle", out, progress=False)
     assert (out / "attempts.jsonl").read_text() == before
@@ -206,6 +207,9 @@ def test_a_run_recorded_before_a_setting_existed_resumes_at_its_default(scenario
         run_benchmark([scenario], "oracle", out, progress=False, config=HarnessConfig(precision="bfloat16"))
     with pytest.raises(SsargsimError, match="different configuration"):
         run_benchmark([replace(scenario, stacking="heap")], "oracle", out, progress=False)
+    other = HarnessConfig(generation=replace(HarnessConfig().generation, heap_support=0.5))
+    with pytest.raises(SsargsimError, match="different configuration"):
+        run_benchmark([scenario], "oracle", out, progress=False, config=other)
 
 
 def test_a_different_run_in_the_same_folder_is_refused(scenario, reference):

@@ -235,10 +235,17 @@ def _config_dict(config: HarnessConfig) -> dict:
 _SCENARIO_DEFAULTS = Scenario(name="", source="", arrangement="", counts=(), rounds=0, seed=0).to_dict()
 
 
+def _with_defaults(defaults: dict, recorded: dict) -> dict:
+    """`recorded` with the keys of `defaults` it lacks, at any depth of nested settings."""
+    return {**defaults, **{k: _with_defaults(defaults[k], v) if isinstance(v, dict) and isinstance(defaults.get(k), dict)
+                           else v for k, v in recorded.items()}}
+
+
 def _recorded_config(run_config: dict) -> dict:
-    """A run.json's `config`, with the harness settings and scenario keys added since it was written
-    at their defaults (a run recorded before a setting existed ran as its default)."""
-    harness = {**_config_dict(HarnessConfig()), **run_config.get("harness", {})}
+    """A run.json's `config`, with the harness settings (at any depth, e.g. a generation setting)
+    and scenario keys added since it was written at their defaults (a run recorded before a
+    setting existed ran as its default)."""
+    harness = _with_defaults(_config_dict(HarnessConfig()), run_config.get("harness", {}))
     scenarios = [{**_SCENARIO_DEFAULTS, **s} for s in run_config.get("scenarios", [])]
     return {**run_config, "harness": harness, "scenarios": scenarios}
 
