@@ -8,17 +8,19 @@ import pytest
 from cli_checks import cli_fails
 from ssargsim.bench.compare import read_run, write_comparison
 from ssargsim.bench.harness import RunFolder
+from ssargsim.bench.tables import paired_difference
 from ssargsim.cli import main
 from ssargsim.errors import ConfigError, MissingDataError
 from test_metrics import round_record
 
 
-def _run(path, planner, rates, seed=0, objects=None):
-    """A run folder of similar-stacked rounds with (successes, attempts) each; round k has seed `seed` + k."""
+def _run(path, planner, rates, seed=0, objects=None, pile=None):
+    """A run folder of similar-stacked rounds with (successes, attempts) each; round k has seed `seed` + k
+    (and, with `pile`, the pile digest `pile`)."""
     folder = RunFolder(path)
     for k, (successes, attempts) in enumerate(rates):
         record = replace(round_record("similar-stacked", k, 3, []), planner=planner, seed=seed + k,
-                         successes=successes, attempts=attempts)
+                         successes=successes, attempts=attempts, scene={} if pile is None else {"pile": pile})
         folder.append_round(replace(record, objects=objects) if objects else record)
     return path
 
@@ -44,6 +46,17 @@ def test_runs_on_other_seeds_or_other_scenes_are_refused(tmp_path):
         write_comparison(a, _run(tmp_path / "b", "other", [(2, 5), (3, 6)], seed=1))
     with pytest.raises(ConfigError, match="the scenes differ"):
         write_comparison(a, _run(tmp_path / "c", "other", [(2, 5)], objects=("x", "y", "z")))
+
+
+def test_runs_on_other_piles_of_the_same_seeds_are_refused(tmp_path):
+    a = _run(tmp_path / "a", "mine", [(4, 5), (3, 4)], pile="0123")
+    with pytest.raises(ConfigError, match="another pile .*0123 against 4567"):
+        write_comparison(a, _run(tmp_path / "b", "other", [(2, 5)], pile="4567"))
+    with pytest.raises(ConfigError, match="another pile"):
+        paired_difference(read_run(a).rounds, read_run(tmp_path / "b").rounds)
+    same = write_comparison(a, _run(tmp_path / "c", "other", [(2, 5)], pile="0123"))[0]
+    unknown = write_comparison(a, _run(tmp_path / "d", "other", [(2, 5)]))[0]  # recorded before the digest
+    assert same["groups"]["overall"]["rounds"] == unknown["groups"]["overall"]["rounds"] == 1
 
 
 def test_a_bench_folder_of_one_planner_stands_for_its_run_and_a_wrong_folder_is_named(tmp_path, capsys):

@@ -137,6 +137,7 @@ def test_run_writes_every_file(reference):
         assert (out / name).is_file(), name
     attempts, rounds = RunFolder(out).attempts(), RunFolder(out).finished_rounds()
     assert len(rounds) == 2 and summary["n_objects"] == 5
+    assert len({r.scene["pile"] for r in rounds}) == 2  # each round records its own pile's digest
     assert summary["attempts"] == len(attempts) == summary["successes"] + summary["failures"]
     run = json.loads((out / "run.json").read_text())
     assert run["config"]["planner"] == "oracle" and run["config"]["privileged"] is True

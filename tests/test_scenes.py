@@ -149,6 +149,11 @@ def test_same_seed_same_scene_bit_for_bit(library, stacked_scene):
     assert again.to_dict() == stacked_scene.to_dict()
     other = generate_scene(_small("similar-stacked", 8), 0, library, seed=99)
     assert other.to_dict()["objects"] != stacked_scene.to_dict()["objects"]
+    assert again.digest == stacked_scene.digest != other.digest and len(stacked_scene.digest) == 16
+    first = stacked_scene.objects[0]
+    nudged = replace(stacked_scene, objects=(replace(first, pose=(first.pose[0] + 1e-6, *first.pose[1:])),
+                                             *stacked_scene.objects[1:]))
+    assert nudged.digest != stacked_scene.digest  # a micrometre moves the digest
 
 
 def test_scene_json_replays_exactly(library, stacked_scene, tmp_path):

@@ -70,10 +70,9 @@ def _pairs(a: Run, b: Run) -> tuple[list[RoundRecord], list[RoundRecord], int]:
         match = theirs.get(r.scene_key)
         if match is None:
             continue
-        if match.objects != r.objects:
-            raise ConfigError(f"{r.scenario} round {r.round} (seed {r.seed}) holds other objects in {a.path} than "
-                              f"in {b.path}: the scenes differ (another object library or scenario file); "
-                              "compare runs made from the same scenes")
+        if (why := r.scene_mismatch(match)) is not None:
+            raise ConfigError(f"{r.scenario} round {r.round} (seed {r.seed}) holds {why} in {b.path} than in "
+                              f"{a.path}: the scenes differ; compare runs made from the same scenes")
         mine.append(r)
         other.append(match)
     return mine, other, len(a.rounds) + len(b.rounds) - 2 * len(mine)

@@ -222,7 +222,7 @@ class ClearingEpisode:
             binned=tuple(sorted(self.binned)), lost=tuple(sorted(self.lost)), remaining=tuple(sorted(self.remaining)),
             cleared=len(self.binned) == len(names), end_reason=end_reason,
             unsettled_attempts=sum(not a.settled for a in self.attempts), scene_tries=self.scene.tries,
-            scene={"stats": self.scene.stats, "graspable_poses": self.scene.graspable_poses,
+            scene={"pile": self.scene.digest, "stats": self.scene.stats, "graspable_poses": self.scene.graspable_poses,
                    "friction_scale": self.scene.friction_scale, "stacking": self.scene.stacking},
             generation_time_s=self.generation_time_s, wall_time_s=time.perf_counter() - self._start,
             torch_threads=sys.modules["torch"].get_num_threads() if "torch" in sys.modules else None,

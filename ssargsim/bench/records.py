@@ -151,7 +151,8 @@ class RoundRecord:
     """Attempts after which the pile had not come to rest before the next capture."""
     scene_tries: int
     scene: dict
-    """The scene's generation options and statistics (friction scale, graspable poses, ...)."""
+    """The scene's generation options and statistics (friction scale, graspable poses, ...) and
+    `pile`, the digest of the settled pile (`Scene.digest`; absent in runs recorded before it)."""
     generation_time_s: float = field(default=0.0, compare=False)
     wall_time_s: float = field(default=0.0, compare=False)
     torch_threads: int | None = field(default=None, compare=False)
@@ -166,6 +167,16 @@ class RoundRecord:
     def scene_key(self) -> tuple[str, int, int]:
         """(group, round, seed): the scene the round ran on, the same in every run that ran it."""
         return self.scenario, self.round, self.seed
+
+    def scene_mismatch(self, other: "RoundRecord") -> str | None:
+        """Why `other`, a round on the same (group, round, seed), did not run on this round's scene
+        (other objects, or another pile where both recorded one); None if it did, or cannot tell."""
+        if other.objects != self.objects:
+            return "other objects (another object library or scenario file)"
+        mine, theirs = self.scene.get("pile"), other.scene.get("pile")
+        if mine is not None and theirs is not None and mine != theirs:
+            return f"another pile (digest {mine} against {theirs}: another scene generator or host)"
+        return None
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))

@@ -276,9 +276,14 @@ def paired_difference(with_rounds: Sequence[RoundRecord], without_rounds: Sequen
                       resamples: int = 2000, seed: int = 0) -> dict[str, float]:
     """C_R with minus C_R without over the same scenes, and its 95 % paired cluster-bootstrap
     interval (rounds resampled together, each arm's ratio of sums recomputed). Rounds pair by group,
-    round index and seed, so rounds pooled from several seed offsets pair with their own scenes."""
+    round index and seed, so rounds pooled from several seed offsets pair with their own scenes;
+    ConfigError if a pair's objects or recorded piles differ."""
     keyed = {r.scene_key: r for r in without_rounds}
     pairs = [(r, keyed[r.scene_key]) for r in with_rounds if r.scene_key in keyed]
+    for r, other in pairs:
+        if (why := r.scene_mismatch(other)) is not None:
+            raise ConfigError(f"{r.scenario} round {r.round} (seed {r.seed}) of {other.planner} holds {why} than "
+                              f"that of {r.planner}: pair runs made from the same scenes")
     if not pairs:
         raise ConfigError("no round was run by both planners; run the ablation on the same groups and seeds")
     a = np.array([[r.successes, r.attempts] for r, _ in pairs], float)

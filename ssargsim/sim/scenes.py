@@ -14,6 +14,7 @@ not hold) is repeated with a seed derived from (seed, round, try); it is never s
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -68,6 +69,14 @@ class Scene:
     """Whether resting poses a top-down grasp fits were preferred (else natural poses)."""
     stacking: str = "layer"
     """How a stacked pile was built (the scenario key); recorded, not needed to replay it."""
+
+    @property
+    def digest(self) -> str:
+        """A short SHA-256 of the pile: every object's name and settled pose (to 1 nm and 1e-9 of a
+        unit quaternion, the grid of `ssargsim.sim.portable`). Runs on the same seed pair only when
+        their piles' digests agree (another generator, or a host before the grid, gives others)."""
+        pile = [[o.name, [round(v, 9) for v in o.pose]] for o in self.objects]
+        return hashlib.sha256(json.dumps(pile).encode()).hexdigest()[:16]
 
     def to_dict(self) -> dict:
         return {
