@@ -57,6 +57,7 @@ def test_runs_on_other_piles_of_the_same_seeds_are_refused(tmp_path):
     same = write_comparison(a, _run(tmp_path / "c", "other", [(2, 5)], pile="0123"))[0]
     unknown = write_comparison(a, _run(tmp_path / "d", "other", [(2, 5)]))[0]  # recorded before the digest
     assert same["groups"]["overall"]["rounds"] == unknown["groups"]["overall"]["rounds"] == 1
+    assert (same["unchecked_piles"], unknown["unchecked_piles"]) == (0, 1)
 
 
 def test_a_bench_folder_of_one_planner_stands_for_its_run_and_a_wrong_folder_is_named(tmp_path, capsys):

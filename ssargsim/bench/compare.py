@@ -85,7 +85,8 @@ def _rate(rounds: Sequence[RoundRecord]) -> dict[str, float | int]:
 
 def compare_runs(a: Run, b: Run) -> dict:
     """Per group (and `overall`): each run's SG, SG+FG and C_R on the shared rounds, and the paired
-    difference of C_R (a minus b) with its interval; `unpaired`: rounds only one run holds."""
+    difference of C_R (a minus b) with its interval; `unpaired_rounds`: rounds only one run holds;
+    `unchecked_piles`: paired rounds of which one recorded no pile digest (paired by seed alone)."""
     mine, other, unpaired = _pairs(a, b)
     if not mine:
         raise ConfigError(f"{a.path} and {b.path} share no round (same group, round and seed): run both on the "
@@ -96,8 +97,9 @@ def compare_runs(a: Run, b: Run) -> dict:
         ours, theirs = [mine[k] for k in index], [other[k] for k in index]
         groups[name] = {"rounds": len(index), "a": _rate(ours), "b": _rate(theirs),
                         "paired": paired_difference(ours, theirs)}
+    unchecked = sum(r.scene.get("pile") is None or o.scene.get("pile") is None for r, o in zip(mine, other))
     return {"a": {"path": str(a.path), "planner": a.planner}, "b": {"path": str(b.path), "planner": b.planner},
-            "unpaired_rounds": unpaired, "groups": groups}
+            "unpaired_rounds": unpaired, "unchecked_piles": unchecked, "groups": groups}
 
 
 def comparison_markdown(result: dict) -> str:
@@ -114,8 +116,9 @@ def comparison_markdown(result: dict) -> str:
                      f"{100 * g['a']['c_r']:.1f} % | {g['b']['successes']} / {g['b']['attempts']} | "
                      f"{100 * g['b']['c_r']:.1f} % | {100 * p['difference']:+.1f} "
                      f"[{100 * p['ci95_low']:+.1f}, {100 * p['ci95_high']:+.1f}] |")
-    lines += ["", f"Rounds held by only one run (left out): {result['unpaired_rounds']}. Intervals: 95 % paired "
-              "cluster bootstrap over rounds (2000 resamples, seed 0)."]
+    lines += ["", f"Rounds held by only one run (left out): {result['unpaired_rounds']}. Paired rounds whose piles "
+              f"could not be checked (a run recorded before the pile digest): {result['unchecked_piles']}. "
+              "Intervals: 95 % paired cluster bootstrap over rounds (2000 resamples, seed 0)."]
     return "\n".join(lines) + "\n"
 
 
