@@ -77,6 +77,9 @@ def test_the_verified_planner_is_the_cascade_with_the_check():
     assert rgbd.dof == 4 and rgbd.config.verify is not None and rgbd.segmenter.network.input == "rgbd"
     plus_rgbd = make_planner("ss-argnet-plus-rgbd")
     assert plus_rgbd.config == make_planner("ss-argnet-plus").config and plus_rgbd.segmenter.network.input == "rgbd"
+    assert {role: path.name for role, path in plus_rgbd.weights.items()} == {"grasp": "argnet.pt",
+                                                                             "segmentation": "ssnet_rgbd.pt"}
+    assert {role: path.name for role, path in make_planner("grconvnet").weights.items()} == {"grasp": "grconvnet.pt"}
     balanced, plus = make_planner("ss-argnet-plus-balanced").config, make_planner("ss-argnet-plus").config
     assert plus.verify.balance_m is None and balanced == replace(plus, verify=replace(plus.verify, balance_m=0.02))
 
