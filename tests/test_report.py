@@ -73,7 +73,8 @@ def _run_folder(path: Path) -> dict:
                 folder.append_attempt(a)
             folder.append_round(_round(group, k, attempts))
     (path / "run.json").write_text(json.dumps({
-        "config": {"planner": PLANNER, "privileged": True, "privileges": ["ground_truth"]},
+        "config": {"planner": PLANNER, "privileged": True, "privileges": ["ground_truth"],
+                   "weights": {"grasp": {"file": "argnet.pt", "sha256": "ab" * 32}}},
         "commits": [{"commit": "0123456789abcdef", "dirty": True}], "versions": {"ssargsim": "0.1.0", "mujoco": "9"},
         "python": "3.11.7"}))
     _png(path / "videos" / "similar-stacked_r00_a00_before.png")
@@ -137,6 +138,7 @@ def test_the_page_holds_every_groups_completion_rate_and_marks_the_privileged_pl
     assert f"{100 * summary['by_scenario']['similar-stacked']['completion_rate']:.1f} %" in text  # tables.py's format
     assert page.result_tables() and all("PRIVILEGED" in t for t in page.result_tables())
     assert "0123456789abcdef (dirty)" in text
+    assert "grasp: argnet.pt sha256 " + "ab" * 8 in text  # the weights the run used, by role
     assert "mug <b>" in text and "<b>mug <b>" not in index.read_text()  # strings from files are escaped
     assert len(page.cards) == sum(len(r) for rounds in GROUPS.values() for r in rounds)
     assert {c["data-outcome"] for c in page.cards} == {"success", "missed", "slipped", "no_grasp", "multi_pick"}

@@ -187,8 +187,13 @@ def _run_provenance(run: RunInput, label: str) -> str:
     config = run.run.get("config", {})
     privileges = ", ".join(str(p) for p in config.get("privileges", [])) or "none"
     versions = run.run.get("versions", {})
+    weights = "<br>".join(f"{_e(role)}: <code>{_e(w.get('file', '?'))}</code> "
+                          f"sha256 <code>{_e(str(w.get('sha256', '?'))[:16])}</code>"
+                          for role, w in config.get("weights", {}).items())
     items = [("planner", f"<code>{_e(label)}</code>{_badge(run.privileged)}"),
-             ("privileges", _e(privileges)), ("folder", f"<code>{_e(run.path)}</code>"),
+             ("privileges", _e(privileges)),
+             ("weights", weights or ("none" if "weights" in config else "not recorded (a run from before they were)")),
+             ("folder", f"<code>{_e(run.path)}</code>"),
              ("commits", "<br>".join(f"<code>{_e(_commit(c))}</code>" for c in run.run.get("commits", [])) or "n/a"),
              ("versions", ", ".join(f"{_e(k)} {_e(v)}" for k, v in versions.items()) or "n/a"),
              ("python", _e(run.run.get("python", "n/a"))),
