@@ -20,14 +20,7 @@ MODELS = {
 }
 
 
-@pytest.fixture(autouse=True)
-def _seed_and_one_thread():
-    """Seeded, and on one thread: these maps are small, and a busy machine stalls a thread team."""
-    threads = torch.get_num_threads()
-    torch.manual_seed(0)
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("seeded_one_thread")
 
 
 @pytest.mark.parametrize("name", MODELS)

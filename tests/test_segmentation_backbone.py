@@ -12,13 +12,7 @@ from ssargsim.perception.segmentation.backbone import FPNBackbone, SwinBackbone,
 TINY_SWIN = SwinConfig(embed_dim=16, num_heads=(1, 2, 4, 8), stochastic_depth=0.0)
 
 
-@pytest.fixture(autouse=True)
-def _seed_and_one_thread():
-    threads = torch.get_num_threads()
-    torch.manual_seed(0)
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("seeded_one_thread")
 
 
 @pytest.mark.parametrize("make, message", [
