@@ -252,7 +252,7 @@ def cmd_eval_argnet(args: argparse.Namespace) -> int:
     checkpoint = load_grasp_network(weights, args.precision)
     metrics = evaluate_folder(checkpoint, Path(args.data), Path(args.out),
                               EvalConfig(overlays=args.overlays, depth=args.depth, threads=args.threads,
-                                         separate=args.separate))
+                                         separate=args.separate, in_mask=args.in_mask))
     print(f"{checkpoint.name} step {checkpoint.step} on {args.data} ({metrics['data']['format']}): accuracy "
           f"{100 * metrics['accuracy']:.1f} % ({metrics['n_correct']}/{metrics['n_images']}); {args.out}/metrics.json")
     return 0
@@ -567,6 +567,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Jacquard-format depth to read (default: the checkpoint's training depth)")
     q.add_argument("--separate", action="store_true",
                    help="apply Algorithm 1 with each sample's mask first (real Jacquard images; as the cascade does)")
+    q.add_argument("--in-mask", action="store_true",
+                   help="the best grasp inside each sample's object mask (as the cascade decodes), not over the whole view")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
     _precision_argument(q)
     q.add_argument("--out", type=_out_dir, required=True)

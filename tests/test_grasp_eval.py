@@ -148,6 +148,19 @@ def test_a_model_that_draws_the_ground_truth_scores_everything(tmp_path):
     assert abs(record["predicted"]["y"] - sample.grasps.centers[0, 1]) < 2.5
 
 
+def test_in_mask_takes_the_best_grasp_on_the_object_not_a_brighter_peak_beside_it(tmp_path):
+    sample = _bar_sample("bar", np.pi / 2, shape=(120, 160))  # cropped to 120 x 120, resized to 96
+    write_jacquard_sample(tmp_path / "data" / "0_bar", sample, stereo_depth=sample.depth)
+    maps = rectangle_maps(resized_grasps(sample.grasps, sample.shape, 96), (96, 96)).copy()
+    maps[0, 4:12, 4:12] = 2.0  # a stronger quality peak on the table, off the bar's mask
+    checkpoint = GraspNetwork(_Oracle(maps), ArgNetConfig(), 96, "stereo", 0, 0)
+    scored = {in_mask: evaluate_folder(checkpoint, tmp_path / "data", tmp_path / f"out{in_mask}",
+                                       EvalConfig(overlays=0, threads=1, in_mask=in_mask))
+              for in_mask in (False, True)}
+    assert scored[False]["accuracy"] == 0.0 and scored[True]["accuracy"] == 1.0
+    assert scored[True]["in_mask"] is True and scored[False]["in_mask"] is False
+
+
 def test_separation_flattens_a_tilted_background_before_the_network(tmp_path):
     sample = _bar_sample("bar", 0.0, shape=(96, 96))
     depth = sample.depth + np.linspace(-0.05, 0.05, 96, dtype=np.float32)[None, :] * ~sample.mask

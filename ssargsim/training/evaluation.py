@@ -4,7 +4,8 @@ The folder holds simulated samples (Jacquard's format, `ssargsim data grasps`; a
 beside or above them), real Jacquard samples or Cornell samples, searched recursively; the
 format is told by the files present. Each image with at least one ground-truth rectangle is fed
 as in training (`network_input`: centred square crop, resized to the checkpoint's size, GR-ConvNet
-normalisation), its top-1 decoded grasp scored by the Jacquard metric in the resized image (IoU
+normalisation), its top-1 decoded grasp (over the view, or with `in_mask` inside the object's
+mask, as the cascade decodes) scored by the Jacquard metric in the resized image (IoU
 and angle do not change under the crop and the uniform resize). Written: `metrics.json`,
 `per_image.jsonl` (rectangles in the original image's pixels) and `overlays/*.png` for the
 first images (network input, quality, angle, width; prediction red, ground truth green).
@@ -34,6 +35,7 @@ from ssargsim.perception.structures import GraspRectangles, iou, pairwise_iou
 from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.ssargnet.separation import separate_target
+from ssargsim.planning.ssargnet.view import SquareView
 from ssargsim.training.argnet import resized_grasps
 
 _PREDICTED = (0, 0, 255)  # BGR red
@@ -53,6 +55,10 @@ class EvalConfig:
     """Apply Algorithm 1 with the sample's object mask before the network (as the cascade feeds it);
     for real Jacquard images, whose background is not flattened. Samples without a mask (Cornell)
     are fed as they are."""
+    in_mask: bool = False
+    """Take the best grasp inside the sample's object mask (in the network's view), as the
+    cascade takes it inside the target's mask; False: over the whole view, as Jacquard's metric
+    is usually reported. Samples without a mask (Cornell) are decoded over the whole view."""
     criterion: JacquardCriterion = field(default_factory=JacquardCriterion)
     decode: DecodeConfig = field(default_factory=DecodeConfig)
 
@@ -89,6 +95,14 @@ def original_grasps(grasps: GraspRectangles, shape: tuple[int, int], size: int) 
     scale = size / side
     return GraspRectangles((grasps.centers + 0.5) / scale - 0.5 + offset, grasps.angles,
                            grasps.openings / scale, grasps.jaw_sizes / scale)
+
+
+def view_mask(mask: np.ndarray, size: int) -> np.ndarray:
+    """An (H, W) bool mask in the network's view: the centred square crop resized to `size`
+    (pixel centres sampled), as `network_input` makes the depth's."""
+    h, w = mask.shape
+    side = min(h, w)
+    return SquareView((w - side) // 2, (h - side) // 2, side, size).crop(mask)
 
 
 def best_iou(prediction: GraspRectangles, truth: GraspRectangles, criterion: JacquardCriterion) -> float:
@@ -166,7 +180,8 @@ def evaluate_folder(checkpoint: GraspNetwork, data: Path, out: Path, config: Eva
         image, _ = network_input(depth_map, size)
         truth = resized_grasps(sample.grasps, sample.shape, size)
         maps = checkpoint.predict(torch.from_numpy(image)[None, None])
-        peaks = decode_grasps(maps, config.decode)
+        mask = view_mask(sample.mask, size) if config.in_mask and sample.mask is not None else None
+        peaks = decode_grasps(maps, config.decode, mask=mask if mask is not None and mask.any() else None)
         prediction = peaks.rectangles()[:1]
         correct = bool(correct_predictions(prediction, truth, config.criterion)[0]) if len(prediction) else False
         name = str(prefix.relative_to(data)) if prefix != data else prefix.name
@@ -190,6 +205,7 @@ def evaluate_folder(checkpoint: GraspNetwork, data: Path, out: Path, config: Eva
         "model": checkpoint.name, "data": {"path": str(data), "format": fmt},
         "weights": str(checkpoint.path), "step": checkpoint.step, "parameters": checkpoint.parameters,
         "size": size, "depth": None if fmt == "cornell" else depth, "separated": config.separate,
+        "in_mask": config.in_mask,
         "criterion": asdict(config.criterion) | {"max_angle_difference_deg": math.degrees(
             config.criterion.max_angle_difference)},
         "decode": asdict(config.decode), "train_config": checkpoint.training,
