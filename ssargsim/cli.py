@@ -244,15 +244,19 @@ def cmd_train_export(args: argparse.Namespace) -> int:
 
 def cmd_eval_argnet(args: argparse.Namespace) -> int:
     """Top-1 Jacquard accuracy of a checkpoint on a labelled folder (ssargsim.training.evaluation)."""
+    from ssargsim.perception.grasping.config import DecodeConfig
     from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
     from ssargsim.training.evaluation import EvalConfig, evaluate_folder, find_samples
 
+    if args.centroid_prior is not None and not args.in_mask:
+        raise SsargsimError("--centroid-prior weights the quality around each sample's mask: give --in-mask too")
     weights = resolve_weights(args.weights)
     find_samples(Path(args.data))  # a bad --data fails here, before the checkpoint is loaded
     checkpoint = load_grasp_network(weights, args.precision)
     metrics = evaluate_folder(checkpoint, Path(args.data), Path(args.out),
                               EvalConfig(overlays=args.overlays, depth=args.depth, threads=args.threads,
-                                         separate=args.separate, in_mask=args.in_mask))
+                                         separate=args.separate, in_mask=args.in_mask,
+                                         decode=DecodeConfig(centroid_prior=args.centroid_prior)))
     print(f"{checkpoint.name} step {checkpoint.step} on {args.data} ({metrics['data']['format']}): accuracy "
           f"{100 * metrics['accuracy']:.1f} % ({metrics['n_correct']}/{metrics['n_images']}); {args.out}/metrics.json")
     return 0
@@ -569,6 +573,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="apply Algorithm 1 with each sample's mask first (real Jacquard images; as the cascade does)")
     q.add_argument("--in-mask", action="store_true",
                    help="the best grasp inside each sample's object mask (as the cascade decodes), not over the whole view")
+    q.add_argument("--centroid-prior", type=_positive_float, default=None, metavar="S",
+                   help="with --in-mask, a variant: quality times a Gaussian around the mask's centroid, "
+                        "sigma S times its RMS radius")
     q.add_argument("--threads", type=_int_at_least(1), default=2)
     _precision_argument(q)
     q.add_argument("--out", type=_out_dir, required=True)

@@ -161,6 +161,12 @@ def test_in_mask_takes_the_best_grasp_on_the_object_not_a_brighter_peak_beside_i
     assert scored[True]["in_mask"] is True and scored[False]["in_mask"] is False
 
 
+def test_the_centroid_prior_needs_the_mask(tmp_path, capsys):
+    line = cli_fails(["eval", "argnet", "--weights", "default", "--data", str(tmp_path), "--centroid-prior", "3",
+                      "--out", str(tmp_path / "out")], capsys)
+    assert "give --in-mask too" in line and not (tmp_path / "out").exists()
+
+
 def test_separation_flattens_a_tilted_background_before_the_network(tmp_path):
     sample = _bar_sample("bar", 0.0, shape=(96, 96))
     depth = sample.depth + np.linspace(-0.05, 0.05, 96, dtype=np.float32)[None, :] * ~sample.mask

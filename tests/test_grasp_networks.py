@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from ssargsim.errors import ConfigError, InputError
+from ssargsim.perception.grasping.decoding import centroid_weight
 from ssargsim.perception.grasping import (
     CBAM, ARGNet, ArgNetConfig, ChannelAttention, DecodeConfig, GRConvNet, GRConvNetConfig, GraspMaps, LossConfig,
     SpatialAttention, build_network, count_parameters, decode_grasps, fold_batch_norm, grasp_loss,
@@ -174,6 +175,30 @@ def test_the_mask_picks_the_peak_inside_it():
     assert len(decode_grasps(_maps(_two_peaks()), mask=np.zeros((96, 96), dtype=bool))) == 0
     with pytest.raises(InputError, match="mask"):
         decode_grasps(_maps(_two_peaks()), mask=mask.astype(np.uint8))
+
+
+def test_the_centroid_prior_is_a_gaussian_in_rms_radii_of_the_mask():
+    mask = np.zeros((3, 5), dtype=bool)
+    mask[0, :] = True  # centroid (row 0, col 2), RMS radius sqrt((4 + 1 + 0 + 1 + 4) / 5) = sqrt(2) px
+    weight = centroid_weight(mask, 1.0)
+    assert weight[0, 2] == pytest.approx(1.0)
+    assert weight[0, 0] == pytest.approx(np.exp(-4 / (2 * 2)))  # d = 2 px, sigma = sqrt(2) px
+    assert weight[2, 2] == pytest.approx(np.exp(-4 / (2 * 2)))  # off the mask too, by distance alone
+    assert centroid_weight(mask, 2.0)[0, 0] == pytest.approx(np.exp(-4 / (2 * 8)))
+
+
+def test_the_centroid_prior_moves_the_grasp_along_a_bar_to_its_middle():
+    rows, cols = np.mgrid[0:96, 0:96]
+    bar = (rows >= 40) & (rows < 56)  # the whole width: centroid (47.5, 47.5)
+    end = np.exp(-((rows - 48) ** 2 + (cols - 6) ** 2) / (2 * 4.0 ** 2))
+    middle = np.exp(-((rows - 48) ** 2 + (cols - 48) ** 2) / (2 * 4.0 ** 2))
+    maps = _maps(1.0 * end + 0.8 * middle)
+    assert decode_grasps(maps, mask=bar).cols.tolist() == [6]  # the paper's decoding: the higher peak
+    centred = decode_grasps(maps, DecodeConfig(centroid_prior=1.0), mask=bar)
+    assert centred.cols.tolist() == [48] and centred.qualities[0] < 0.8  # the weighted quality
+    assert decode_grasps(maps, DecodeConfig(centroid_prior=1.0)).cols.tolist() == [6]  # no mask: off
+    with pytest.raises(ConfigError, match="centroid_prior"):
+        DecodeConfig(centroid_prior=0.0)
 
 
 def test_peaks_closer_than_min_distance_are_suppressed():

@@ -122,8 +122,16 @@ class DecodeConfig:
     """Peaks below this smoothed quality are dropped."""
     max_grasps: int = 1
     """Top-k: at most this many grasps, best first."""
+    centroid_prior: float | None = None
+    """With a mask, a variant (not the paper's): the smoothed quality times a Gaussian of the
+    distance from the mask's centroid whose sigma is this many times the mask's RMS radius (a
+    long object lifts near its centre of mass, which one depth map shows only as its middle);
+    the quality reported is the weighted one. None: off."""
 
     def __post_init__(self) -> None:
+        if self.centroid_prior is not None:
+            require(self, "centroid_prior", is_number(self.centroid_prior) and self.centroid_prior > 0.0,
+                    "a positive number (RMS radii of the mask) or None")
         for name in ("quality_sigma", "angle_sigma", "width_sigma"):
             value = getattr(self, name)
             require(self, name, is_number(value) and value >= 0.0, "a non-negative number (px)")

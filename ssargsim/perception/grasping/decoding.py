@@ -47,7 +47,8 @@ def decode_grasps(maps: GraspMaps, config: DecodeConfig = DecodeConfig(), mask: 
     `config.threshold`, taken greedily best first so that no two are closer than min_distance
     (ties on a plateau resolved by raster order). Unlike scikit-image's peak_local_max, peaks at
     the border are kept. `mask` (H, W) bool restricts the peaks to its True pixels (the target's
-    segment); an empty result means no pixel qualified.
+    segment), weighted towards its centroid with `config.centroid_prior`; an empty result means no
+    pixel qualified.
     """
     if not 0 <= index < maps.quality.shape[0]:
         raise InputError(f"decode_grasps: index {index} is outside the batch of {maps.quality.shape[0]}")
@@ -57,6 +58,8 @@ def decode_grasps(maps: GraspMaps, config: DecodeConfig = DecodeConfig(), mask: 
         mask = np.asarray(mask)
         if mask.shape != quality.shape or mask.dtype != np.bool_:
             raise InputError(f"decode_grasps: mask is {mask.dtype} {mask.shape}; expected bool {quality.shape}")
+        if config.centroid_prior is not None and mask.any():
+            quality = quality * centroid_weight(mask, config.centroid_prior)
     rows, cols = _peaks(quality, config, mask)
     return GraspPeaks(
         rows=rows,
@@ -65,6 +68,17 @@ def decode_grasps(maps: GraspMaps, config: DecodeConfig = DecodeConfig(), mask: 
         widths=np.clip(width[rows, cols], 0.0, None).astype(np.float64) * config.width_scale,
         qualities=quality[rows, cols].astype(np.float64),
     )
+
+
+def centroid_weight(mask: np.ndarray, sigma: float) -> np.ndarray:
+    """exp(-d² / (2 (sigma r)²)) over the mask's image, d the distance (px) from the centroid of
+    the (H, W) bool `mask` and r the RMS distance of its pixels from it (at least 1 px)."""
+    rows, cols = np.nonzero(mask)
+    centre_row, centre_col = rows.mean(), cols.mean()
+    radius = max(float(np.sqrt(((rows - centre_row) ** 2 + (cols - centre_col) ** 2).mean())), 1.0)
+    grid_rows, grid_cols = np.mgrid[: mask.shape[0], : mask.shape[1]]
+    squared = ((grid_rows - centre_row) ** 2 + (grid_cols - centre_col) ** 2) / (sigma * radius) ** 2
+    return np.exp(-0.5 * squared).astype(np.float32)
 
 
 def _image(tensor: torch.Tensor, index: int) -> np.ndarray:
