@@ -11,6 +11,9 @@
   ss-argnet-object-view    ARG-Net trained on, and fed, a square around each target instead of the
                            paper's view of the whole workspace (`argnet_object` weights)
   ss-argnet-rgbd           SS-Net trained on RGB-D (`ssnet_rgbd` weights) instead of the default RGB one
+  ss-argnet-centroid       ARG-Net's quality weighted towards the centre of each target's mask
+                           (`DecodeConfig.centroid_prior` = 3 RMS radii, chosen on the grasp data's
+                           validation objects; a variant, not the paper's)
   ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
                            in the observed depth, the verified ones first (a variant, not the
                            paper's: `ssargsim.planning.ssargnet.verification`)
@@ -180,6 +183,8 @@ FixedWidthPlanner = register_planner("ss-argnet-fixed-width")(_ss_argnet(Cascade
 MaskRCNNMasksPlanner = register_planner("ss-argnet-maskrcnn")(_ss_argnet(CascadeConfig(), segmentation="maskrcnn"))
 ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(CascadeConfig(), grasp="argnet_object"))
 RGBDMasksPlanner = register_planner("ss-argnet-rgbd")(_ss_argnet(CascadeConfig(), segmentation="ssnet_rgbd"))
+CentroidPlanner = register_planner("ss-argnet-centroid")(_ss_argnet(CascadeConfig(
+    decode=replace(CascadeConfig().decode, centroid_prior=3.0))))
 VerifiedPlanner = register_planner("ss-argnet-verified")(_ss_argnet(CascadeConfig(verify=VerifyConfig())))
 _VERIFIED_TOP_DOWN = CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_normal=False))
 VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(_ss_argnet(_VERIFIED_TOP_DOWN))
