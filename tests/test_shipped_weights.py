@@ -80,6 +80,8 @@ def test_the_verified_planner_is_the_cascade_with_the_check():
     assert {role: path.name for role, path in plus_rgbd.weights.items()} == {"grasp": "argnet.pt",
                                                                              "segmentation": "ssnet_rgbd.pt"}
     assert {role: path.name for role, path in make_planner("grconvnet").weights.items()} == {"grasp": "grconvnet.pt"}
+    centroid, plain = make_planner("ss-argnet-centroid").config, make_planner("ss-argnet").config
+    assert centroid == replace(plain, decode=replace(plain.decode, centroid_prior=3.0)) and plain.decode.centroid_prior is None
     balanced, plus = make_planner("ss-argnet-plus-balanced").config, make_planner("ss-argnet-plus").config
     assert plus.verify.balance_m is None and balanced == replace(plus, verify=replace(plus.verify, balance_m=0.02))
 
