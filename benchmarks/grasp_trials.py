@@ -48,7 +48,8 @@ from ssargsim.planning.config import CascadeConfig, PoseConfig, VerifyConfig
 from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.planning.ssargnet.verification import verify_in_view
-from ssargsim.planning.ssargnet.view import SquareView, object_view
+from ssargsim.perception.structures.square_view import SquareView
+from ssargsim.planning.ssargnet.view import object_view
 from ssargsim.provenance import git_commit
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import Capture

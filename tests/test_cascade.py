@@ -13,7 +13,8 @@ from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.ssargnet.cascade import Frame, distinct_masks, frame_view, iter_cascade, plan_cascade
-from ssargsim.planning.ssargnet.view import SquareView, following_view
+from ssargsim.perception.structures.square_view import SquareView
+from ssargsim.planning.ssargnet.view import following_view
 
 K = np.array([[500.0, 0.0, 100.0], [0.0, 500.0, 80.0], [0.0, 0.0, 1.0]])
 T_BASE_CAMERA = np.eye(4)

@@ -6,7 +6,8 @@ import pytest
 
 from ssargsim.errors import InputError
 from ssargsim.planning.ssargnet.separation import separate_target, separate_targets
-from ssargsim.planning.ssargnet.view import SquareView, workspace_view
+from ssargsim.perception.structures.square_view import SquareView
+from ssargsim.planning.ssargnet.view import workspace_view
 
 
 def _scene() -> tuple[np.ndarray, np.ndarray]:
@@ -120,6 +121,12 @@ def test_view_mapping_round_trips_and_matches_the_crop():
     assert view.crop(mask).dtype == bool
     with pytest.raises(InputError, match="does not fit"):
         SquareView(u0=900, v0=0, side=623).crop(columns)
+
+
+def test_the_centred_view_is_the_largest_square_in_the_middle():
+    assert SquareView.centred((720, 1280), 240) == SquareView(u0=280, v0=0, side=720, size=240)
+    assert SquareView.centred((301, 200), 100) == SquareView(u0=0, v0=50, side=200, size=100)  # (301 - 200) // 2
+    assert SquareView.centred((64, 64), 64).scale == 1.0
 
 
 def test_the_object_view_is_a_metric_square_around_the_target():

@@ -30,7 +30,7 @@ from ssargsim.perception.segmentation.weights import SegmentationNetwork
 from ssargsim.perception.structures import GraspRectangles
 from ssargsim.planning.config import CascadeConfig
 from ssargsim.planning.ssargnet.cascade import Frame, plan_cascade
-from ssargsim.planning.ssargnet.view import SquareView
+from ssargsim.perception.structures.square_view import SquareView
 from ssargsim.training.segment import read_frame
 
 LOOKING_DOWN = np.diag([1.0, -1.0, -1.0, 1.0])

@@ -23,7 +23,8 @@ from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, InputError, SceneGenerationError
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.perception.structures import GraspRectangles
-from ssargsim.planning.ssargnet.view import VIEWS, SquareView, object_view, workspace_view
+from ssargsim.perception.structures.square_view import SquareView
+from ssargsim.planning.ssargnet.view import VIEWS, object_view, workspace_view
 from ssargsim.seeding import Stream
 from ssargsim.sim.camera import CameraRig, Capture
 from ssargsim.sim.cell import Cell

@@ -52,15 +52,14 @@ from ssargsim.perception.grasping.networks import build_network, count_parameter
 from ssargsim.perception.grasping.weights import network_record
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
+from ssargsim.perception.structures.square_view import SquareView
+
 
 def resized_grasps(grasps: GraspRectangles, shape: tuple[int, int], size: int) -> GraspRectangles:
     """Rectangles of an (H, W) image in the centred square crop resized to `size`."""
-    h, w = shape
-    side = min(h, w)
-    offset = np.array([(w - side) // 2, (h - side) // 2], dtype=float)
-    scale = size / side
-    return GraspRectangles((grasps.centers - offset + 0.5) * scale - 0.5, grasps.angles,
-                           grasps.openings * scale, grasps.jaw_sizes * scale)
+    view = SquareView.centred(shape, size)
+    return GraspRectangles(view.to_view(grasps.centers), grasps.angles, grasps.openings / view.scale,
+                           grasps.jaw_sizes / view.scale)
 
 
 def _symmetry(image: np.ndarray, grasps: GraspRectangles, k: int) -> tuple[np.ndarray, GraspRectangles]:

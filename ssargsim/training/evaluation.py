@@ -35,7 +35,7 @@ from ssargsim.perception.structures import GraspRectangles, iou, pairwise_iou
 from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.ssargnet.separation import separate_target
-from ssargsim.planning.ssargnet.view import SquareView
+from ssargsim.perception.structures.square_view import SquareView
 from ssargsim.training.argnet import resized_grasps
 
 _PREDICTED = (0, 0, 255)  # BGR red
@@ -89,20 +89,15 @@ def find_samples(data: Path) -> tuple[str, list[Path]]:
 
 def original_grasps(grasps: GraspRectangles, shape: tuple[int, int], size: int) -> GraspRectangles:
     """Rectangles of the network input (`size` px) back in the (H, W) image: `resized_grasps` inverted."""
-    h, w = shape
-    side = min(h, w)
-    offset = np.array([(w - side) // 2, (h - side) // 2], dtype=float)
-    scale = size / side
-    return GraspRectangles((grasps.centers + 0.5) / scale - 0.5 + offset, grasps.angles,
-                           grasps.openings / scale, grasps.jaw_sizes / scale)
+    view = SquareView.centred(shape, size)
+    return GraspRectangles(view.to_frame(grasps.centers), grasps.angles, grasps.openings * view.scale,
+                           grasps.jaw_sizes * view.scale)
 
 
 def view_mask(mask: np.ndarray, size: int) -> np.ndarray:
     """An (H, W) bool mask in the network's view: the centred square crop resized to `size`
     (pixel centres sampled), as `network_input` makes the depth's."""
-    h, w = mask.shape
-    side = min(h, w)
-    return SquareView((w - side) // 2, (h - side) // 2, side, size).crop(mask)
+    return SquareView.centred(mask.shape, size).crop(mask)
 
 
 def best_iou(prediction: GraspRectangles, truth: GraspRectangles, criterion: JacquardCriterion) -> float:

@@ -11,16 +11,14 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from ssargsim.perception.structures.square_view import SquareView
+
 
 def network_input(depth: np.ndarray, size: int) -> tuple[np.ndarray, float]:
     """(size, size) float32 input from a depth map (m, 0 = invalid), and the resize factor."""
-    h, w = depth.shape
-    if h != w:
-        side = min(h, w)
-        top, left = (h - side) // 2, (w - side) // 2
-        depth = depth[top : top + side, left : left + side]
-    scale = size / depth.shape[0]
-    resized = cv2.resize(depth, (size, size), interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
+    view = SquareView.centred(depth.shape, size)
+    scale = 1.0 / view.scale
+    resized = view.crop(depth, interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
     valid = resized > 0
     if not valid.any():
         return np.ones((size, size), np.float32), scale

@@ -45,7 +45,8 @@ from ssargsim.planning.pose import Fingers, grasp_pose
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.planning.ssargnet.uncovered import uncovered_targets
 from ssargsim.planning.ssargnet.verification import verify_in_view
-from ssargsim.planning.ssargnet.view import SquareView, following_view, object_view, workspace_view
+from ssargsim.perception.structures.square_view import SquareView
+from ssargsim.planning.ssargnet.view import following_view, object_view, workspace_view
 from ssargsim.planning.strategy import height_layers, highest_first, misses_near, object_heights, outside_workspace
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
@@ -78,8 +79,7 @@ def frame_view(frame: Frame, size: int) -> SquareView:
     if frame.workspace_center is not None and frame.workspace_half_extents is not None:
         return workspace_view(frame.K, frame.T_base_camera, (w, h), frame.workspace_center,
                               frame.workspace_half_extents, size=size)
-    side = min(h, w)
-    return SquareView((w - side) // 2, (h - side) // 2, side, size)
+    return SquareView.centred((h, w), size)
 
 
 def distinct_masks(masks: np.ndarray, candidates: np.ndarray, max_overlap: float, stride: int = 1) -> np.ndarray:

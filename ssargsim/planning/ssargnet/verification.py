@@ -29,7 +29,7 @@ from ssargsim.perception.grasping.antipodal import label_grasps
 from ssargsim.perception.grasping.decoding import GraspPeaks
 from ssargsim.perception.structures import angle_difference
 from ssargsim.planning.config import VerifyConfig
-from ssargsim.planning.ssargnet.view import SquareView
+from ssargsim.perception.structures.square_view import SquareView
 
 
 @dataclass(frozen=True)

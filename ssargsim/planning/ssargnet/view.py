@@ -1,5 +1,6 @@
 """The network input view: a square crop of the 1280 x 720 frame around the workspace,
-down-sampled to 240 x 240 (paper Sec. III-B), and the mapping between its pixels and the frame's.
+down-sampled to 240 x 240 (paper Sec. III-B), as a `SquareView` (the mapping between its pixels
+and the frame's).
 
 `object_view` is an option beside the paper's view, never a silent replacement: a square of fixed
 metric size around one target, so that the target fills the network's input about as an object
@@ -10,54 +11,11 @@ Pixel coordinates are (u, v) = (column, row), x right, y down, with pixel centre
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import cv2
 import numpy as np
 
 from ssargsim.errors import InputError
 from ssargsim.geometry import transform_points
-
-
-@dataclass(frozen=True)
-class SquareView:
-    """A square region of the frame, `side` px from (u0, v0), resampled to `size` x `size`."""
-
-    u0: int
-    v0: int
-    side: int
-    size: int = 240
-
-    def __post_init__(self) -> None:
-        if self.side < 1 or self.size < 1 or self.u0 < 0 or self.v0 < 0:
-            raise InputError(f"a view needs side, size >= 1 and a non-negative origin, got {self}")
-
-    @property
-    def scale(self) -> float:
-        """Frame pixels per view pixel."""
-        return self.side / self.size
-
-    def crop(self, image: np.ndarray, interpolation: int = cv2.INTER_AREA) -> np.ndarray:
-        """The view of a frame image (H, W[, C]): crop, then resize (area averaging by default;
-        cv2.INTER_NEAREST_EXACT, which samples pixel centres, for ids; bool masks use it)."""
-        h, w = image.shape[:2]
-        if self.u0 + self.side > w or self.v0 + self.side > h:
-            raise InputError(f"{self} does not fit a {w} x {h} image")
-        patch = image[self.v0 : self.v0 + self.side, self.u0 : self.u0 + self.side]
-        if patch.dtype == bool:
-            patch = patch.astype(np.uint8)
-            return cv2.resize(patch, (self.size, self.size), interpolation=cv2.INTER_NEAREST_EXACT).astype(bool)
-        return cv2.resize(patch, (self.size, self.size), interpolation=interpolation)
-
-    def to_frame(self, uv: np.ndarray) -> np.ndarray:
-        """View pixels (N, 2) -> frame pixels (N, 2)."""
-        uv = np.asarray(uv, dtype=float)
-        return (uv + 0.5) * self.scale - 0.5 + np.array([self.u0, self.v0])
-
-    def to_view(self, uv: np.ndarray) -> np.ndarray:
-        """Frame pixels (N, 2) -> view pixels (N, 2)."""
-        uv = np.asarray(uv, dtype=float)
-        return (uv - np.array([self.u0, self.v0]) + 0.5) / self.scale - 0.5
+from ssargsim.perception.structures.square_view import SquareView
 
 
 def workspace_view(
