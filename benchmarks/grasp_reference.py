@@ -2,9 +2,10 @@
 
 The input is the Algorithm 1 depth map (stereo) of one sample of a simulated test set, saved as
 float32; for each shipped network the file keeps the four maps' sums and maxima and the top-3
-decoded grasps. Rerun it whenever a shipped weights file changes:
+decoded grasps. Rerun it whenever a shipped weights file changes; without --sample it keeps the
+stored input (so a network shipped later is stored on the same one):
 
-    python benchmarks/grasp_reference.py --sample /work/data/grasps_unknown/test/<prefix>
+    python benchmarks/grasp_reference.py [--sample /work/data/grasps_unknown/test/<prefix>]
 """
 
 from __future__ import annotations
@@ -42,13 +43,20 @@ def reference(depth: np.ndarray, name: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sample", type=Path, required=True, help="a Jacquard-format sample prefix")
+    parser.add_argument("--sample", type=Path, default=None,
+                        help="a Jacquard-format sample prefix (default: the stored input)")
     args = parser.parse_args()
-    depth = load_jacquard_sample(args.sample, depth="stereo").depth.astype(np.float32)
-    REFERENCE.mkdir(parents=True, exist_ok=True)
-    np.save(REFERENCE / "input_depth.npy", depth)
+    if args.sample is None:
+        if not (REFERENCE / "input_depth.npy").is_file():
+            raise SystemExit(f"no stored input in {REFERENCE}; give --sample <prefix>")
+        depth = np.load(REFERENCE / "input_depth.npy")
+        sample = json.loads((REFERENCE / "predictions.json").read_text())["sample"]
+    else:
+        depth, sample = load_jacquard_sample(args.sample, depth="stereo").depth.astype(np.float32), args.sample.name
+        REFERENCE.mkdir(parents=True, exist_ok=True)
+        np.save(REFERENCE / "input_depth.npy", depth)
     found = {name: reference(depth, name) for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()}
-    (REFERENCE / "predictions.json").write_text(json.dumps({"sample": args.sample.name, "networks": found}, indent=1))
+    (REFERENCE / "predictions.json").write_text(json.dumps({"sample": sample, "networks": found}, indent=1))
     print(f"{REFERENCE}: {', '.join(found)}")
 
 

@@ -5,7 +5,7 @@ commands, configuration, validation log, wall time and the data card) and from t
 measurements of that same file (`benchmarks/table1.py --weights-dir assets/weights`): nothing in
 a card is typed by hand.
 
-    python benchmarks/model_cards.py [--weights-dir assets/weights] [--table1 benchmarks/results/table1/table1.json]
+    python benchmarks/model_cards.py [--weights-dir assets/weights] [--table1 benchmarks/results/table1/table1.json] [--only NAME]
 """
 
 from __future__ import annotations
@@ -122,12 +122,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--weights-dir", type=Path, default=REPO_ROOT / "assets" / "weights")
     parser.add_argument("--table1", type=Path, default=REPO_ROOT / "benchmarks" / "results" / "table1" / "table1.json")
+    parser.add_argument("--only", action="append", default=[], metavar="NAME",
+                        help="write only these shipped names' cards (repeatable; default: every shipped file's)")
     args = parser.parse_args()
+    unknown = sorted(set(args.only) - set(SHIPPED))
+    if unknown:
+        print(f"model_cards: error: --only {unknown}: not shipped names ({', '.join(SHIPPED)})", file=sys.stderr)
+        return 1
     rows = {}
     if args.table1.is_file():
         rows = {Path(r["weights"]).name: r for r in json.loads(args.table1.read_text())["rows"] if r.get("checkpoint")}
     written = []
-    for name in SHIPPED:
+    for name in args.only or SHIPPED:
         path = args.weights_dir / f"{name}.pt"
         if path.is_file():
             path.with_suffix(".md").write_text(card(path, rows.get(path.name), args.table1))
