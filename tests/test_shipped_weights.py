@@ -14,7 +14,7 @@ from ssargsim.perception.weights_file import weights_dir
 REFERENCE = REPO_ROOT / "tests" / "data" / "grasp_reference"
 PRESENT = [name for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()]
 """The grasp networks shipped so far (benchmarks/table1.py lists the others as not trained)."""
-MODEL_AND_VIEW = {"argnet_object": ("argnet", "object")}
+MODEL_AND_VIEW = {"argnet_object": ("argnet", "object"), "argnet_tools5k": ("argnet", "workspace")}
 """A shipped file's model and input view where its name is not its model's (default: (name, workspace))."""
 
 

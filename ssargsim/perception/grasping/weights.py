@@ -24,14 +24,14 @@ from ssargsim.perception.precision import as_float32, check_precision, inference
 from ssargsim.perception.weights_file import read_network_file, resolve_shipped, write_shipped
 
 _KINDS = {"argnet": ArgNetConfig, "grconvnet": GRConvNetConfig}
-SHIPPED = ("argnet", "baseline", "grconvnet", "argnet_object")
+SHIPPED = ("argnet", "baseline", "grconvnet", "argnet_object", "argnet_tools5k")
 """The networks shipped in assets/weights/ (`<name>.pt`, each with a model card `<name>.md`)."""
 
 
 def resolve_weights(text: str) -> Path:
-    """The file of `--weights`: a shipped name (argnet, baseline, grconvnet, argnet_object: ARG-Net
-    on the per-object view; `default` is argnet)
-    or a path."""
+    """The file of `--weights`: a shipped name (argnet, baseline, grconvnet; argnet_object: ARG-Net
+    on the per-object view; argnet_tools5k: ARG-Net on the 5,000-sample pool with tool-like shapes,
+    weights averaged; `default` is argnet) or a path."""
     return resolve_shipped(text, SHIPPED, "argnet", "ssargsim train argnet")
 
 
