@@ -47,10 +47,12 @@ def _test_recipe(result: dict | None) -> str:
     return f"{folder} (no data card found)"
 
 
-def _view_flag(data_card: dict) -> str:
-    """` --view object` for a data set of the per-object view, else nothing (the default view)."""
+def _pool_flags(data_card: dict) -> str:
+    """The data command's flags beyond --objects and --n: ` --tools N` for a pool with tool-like
+    composites, ` --view object` for a data set of the per-object view (nothing for the defaults)."""
+    tools = int(data_card.get("tools") or 0)
     view = (data_card.get("config") or {}).get("view", "workspace")
-    return "" if view == "workspace" else f" --view {view}"
+    return (f" --tools {tools}" if tools else "") + ("" if view == "workspace" else f" --view {view}")
 
 
 def _view(network) -> str:
@@ -85,7 +87,7 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
         f"{data_card.get('scenes')} scenes; samples {samples}.",
         f"- Train objects ({len(parts.get('train', []))}): {', '.join(parts.get('train', []))}.",
         f"- Validation objects ({len(parts.get('val', []))}): {', '.join(parts.get('val', []))}.",
-        f"- Recipe: `ssargsim data grasps --objects {data_card.get('objects')}{_view_flag(data_card)} --n "
+        f"- Recipe: `ssargsim data grasps --objects {data_card.get('objects')}{_pool_flags(data_card)} --n "
         f"{data_card.get('n')} --seed {data_card.get('seed')} --out DIR` at commit {_commit(data_card.get('commit'))}; scene config "
         f"`{json.dumps(data_card.get('config'))}`.",
         "", "## Training", "",
