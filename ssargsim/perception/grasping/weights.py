@@ -29,9 +29,8 @@ SHIPPED = ("argnet", "baseline", "grconvnet", "argnet_object", "argnet_tools5k")
 
 
 def resolve_weights(text: str) -> Path:
-    """The file of `--weights`: a shipped name (argnet, baseline, grconvnet; argnet_object: ARG-Net
-    on the per-object view; argnet_tools5k: ARG-Net on the 5,000-sample pool with tool-like shapes,
-    weights averaged; `default` is argnet) or a path."""
+    """The file of `--weights`: a shipped name (one of SHIPPED, each described by its model card
+    assets/weights/<name>.md; `default` is argnet) or a path."""
     return resolve_shipped(text, SHIPPED, "argnet", "ssargsim train argnet")
 
 
