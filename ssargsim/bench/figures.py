@@ -13,11 +13,15 @@ import numpy as np
 
 from ssargsim.errors import InputError
 
+LEGEND_INSIDE_MAX = 4
+"""Up to this many planners the legend sits inside the axes; more, and it goes beside them."""
+
 
 def completion_bars(results: Mapping[str, Mapping[str, Mapping[str, Any]]], path: Path, title: str,
                     paper: Mapping[str, float] | None = None) -> Path:
     """Bars of C_R (%) for planner -> group -> summary, with cluster-bootstrap 95 % intervals as
-    error bars and, if given, the paper's value per group as a black tick. Returns `path`."""
+    error bars and, if given, the paper's value per group as a black tick. One colour per planner
+    (tab10, or tab20 beyond ten planners; hatched beyond twenty). Returns `path`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -28,7 +32,10 @@ def completion_bars(results: Mapping[str, Mapping[str, Mapping[str, Any]]], path
         raise InputError("completion_bars: no planner results to draw")
     groups = list(dict.fromkeys(g for rows in results.values() for g in rows))
     width = 0.8 / len(planners)
-    figure, axes = pyplot.subplots(figsize=(max(6.0, 1.6 * len(groups) + 1.0), 4.0), dpi=120)
+    beside = len(planners) > LEGEND_INSIDE_MAX
+    colors = pyplot.get_cmap("tab10" if len(planners) <= 10 else "tab20").colors
+    plot_width = max(6.0, 1.6 * len(groups) + 1.0, 0.12 * len(planners) * len(groups) + 1.0)
+    figure, axes = pyplot.subplots(figsize=(plot_width + (3.6 if beside else 0.0), 4.0), dpi=120)
     x = np.arange(len(groups))
     for k, planner in enumerate(planners):
         rows = results[planner]
@@ -36,7 +43,9 @@ def completion_bars(results: Mapping[str, Mapping[str, Mapping[str, Any]]], path
         low = np.array([100 * rows[g]["completion_rate_ci95"][0] if g in rows else np.nan for g in groups])
         high = np.array([100 * rows[g]["completion_rate_ci95"][1] if g in rows else np.nan for g in groups])
         axes.bar(x + (k - (len(planners) - 1) / 2) * width, rate, width, label=planner,
-                 yerr=np.vstack([rate - low, high - rate]), capsize=3)
+                 color=colors[k % len(colors)], hatch="//" if k >= len(colors) else None,
+                 yerr=np.vstack([rate - low, high - rate]), capsize=3 if len(planners) <= 10 else 1.5,
+                 error_kw={"linewidth": 1.0})
     if paper:
         for i, group in enumerate(groups):
             if group in paper:
@@ -46,7 +55,10 @@ def completion_bars(results: Mapping[str, Mapping[str, Mapping[str, Any]]], path
     axes.set_ylabel("C_R = SG / (SG + FG)  [%]")
     axes.set_ylim(0, 105)
     axes.set_title(title)
-    axes.legend(fontsize=7, loc="lower left")
+    if beside:
+        axes.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    else:
+        axes.legend(fontsize=7, loc="lower left")
     axes.grid(axis="y", alpha=0.3)
     figure.tight_layout()
     path = Path(path)

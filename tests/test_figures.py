@@ -1,0 +1,27 @@
+"""The C_R bar chart: one colour per planner, the legend beside the axes when many planners share it."""
+
+import cv2
+import pytest
+
+from ssargsim.bench.figures import LEGEND_INSIDE_MAX, completion_bars
+from ssargsim.errors import InputError
+
+
+def _summary(rate: float) -> dict:
+    return {"completion_rate": rate, "completion_rate_ci95": [rate - 0.05, rate + 0.05]}
+
+
+def _results(n: int) -> dict:
+    return {f"planner-{k}": {"stacked": _summary(0.1 + 0.03 * k), "adjacent": _summary(0.5)} for k in range(n)}
+
+
+def test_many_planners_widen_the_figure_and_put_the_legend_beside_it(tmp_path):
+    few = cv2.imread(str(completion_bars(_results(LEGEND_INSIDE_MAX), tmp_path / "few.png", "few")))
+    many = cv2.imread(str(completion_bars(_results(21), tmp_path / "many.png", "many")))  # hatched past 20
+    assert few.shape[0] == many.shape[0]
+    assert many.shape[1] > few.shape[1] + 3 * 120  # the legend's 3.6 inches at 120 dpi, and wider bars
+
+
+def test_no_planner_is_an_error(tmp_path):
+    with pytest.raises(InputError, match="no planner"):
+        completion_bars({}, tmp_path / "none.png", "none")
