@@ -24,6 +24,15 @@ TITLES = {"argnet": "ARG-Net", "baseline": "Baseline (ARG-Net without CBAM)", "g
 """Each shipped file's title, by file name."""
 
 
+def _shown(path: Path) -> str:
+    """`path` relative to the repository when it lies inside it (a card reads the same on every
+    checkout), else as given."""
+    try:
+        return str(Path(path).resolve().relative_to(REPO_ROOT.resolve()))
+    except ValueError:
+        return str(path)
+
+
 def _accuracy(result: dict | None) -> str:
     if not result:
         return "not measured"
@@ -73,7 +82,7 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
     parts = data_card.get("parts", {})
     lines = [
         f"# {TITLES.get(path.stem, TITLES[network.name])} — `{path.name}`", "",
-        f"Written by `benchmarks/model_cards.py` from the file's metadata and {table1}.", "",
+        f"Written by `benchmarks/model_cards.py` from the file's metadata and `{_shown(table1)}`.", "",
         "## Network", "",
         f"- {network.parameters:,} parameters; file {path.stat().st_size / 1e6:.2f} MB (float32 weights and "
         "batch-norm statistics, no optimiser state).",
