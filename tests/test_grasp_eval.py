@@ -1,7 +1,6 @@
 """`ssargsim eval argnet` and benchmarks/table1.py: a tiny trained checkpoint scored on constructed,
 Jacquard and Cornell samples; a perfect model scores 100 %; one-line errors, nothing written."""
 
-import importlib.util
 import json
 import os
 import shutil
@@ -17,7 +16,7 @@ from ssargsim.cli import main
 from ssargsim.datasets.jacquard import write_jacquard_sample
 from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, MissingDataError
-from ssargsim.paths import REPO_ROOT, SHARED_DIR
+from ssargsim.paths import SHARED_DIR
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
@@ -29,6 +28,7 @@ from ssargsim.perception import weights_file
 from ssargsim.perception.grasping.weights import GraspNetwork, export_grasp_network, load_grasp_network
 from ssargsim.training.evaluation import EvalConfig, evaluate_folder, original_grasps
 from cli_checks import cli_fails
+import benchmark_scripts
 
 JACQUARD = SHARED_DIR / "jacquard_samples"
 CORNELL = SHARED_DIR / "cornell_samples"
@@ -250,9 +250,7 @@ def test_bad_data_or_weights_fail_in_one_line_and_write_nothing(trained, tmp_pat
 
 
 def test_table1_lists_missing_checkpoints_as_not_trained(trained, real, tmp_path):
-    spec = importlib.util.spec_from_file_location("table1", REPO_ROOT / "benchmarks" / "table1.py")
-    table1 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(table1)
+    table1 = benchmark_scripts.load("table1")
     (tmp_path / "weights" / "tiny").mkdir(parents=True)
     shutil.copy(trained[1], tmp_path / "weights" / "tiny" / "last.pt")
     out = tmp_path / "table"
@@ -268,9 +266,7 @@ def test_table1_lists_missing_checkpoints_as_not_trained(trained, real, tmp_path
 
 
 def test_table1_only_measures_the_named_rows_and_keeps_the_others(trained, real, tmp_path):
-    spec = importlib.util.spec_from_file_location("table1", REPO_ROOT / "benchmarks" / "table1.py")
-    table1 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(table1)
+    table1 = benchmark_scripts.load("table1")
     for name in ("a", "b"):
         (tmp_path / "weights" / name).mkdir(parents=True)
         shutil.copy(trained[1], tmp_path / "weights" / name / "last.pt")

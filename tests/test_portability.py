@@ -5,12 +5,12 @@
 and SIMD kernels do not change them (`ssargsim/sim/portable.py`).
 """
 
-import importlib.util
 import json
 
 import pytest
 
 from ssargsim.paths import REPO_ROOT
+import benchmark_scripts
 
 
 @pytest.fixture(scope="module")
@@ -20,10 +20,7 @@ def stored() -> dict:
 
 @pytest.fixture(scope="module")
 def here():
-    spec = importlib.util.spec_from_file_location("scene_reference", REPO_ROOT / "benchmarks" / "scene_reference.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.reference()
+    return benchmark_scripts.load("scene_reference").reference()
 
 
 def _host(stored: dict) -> str:

@@ -1,17 +1,16 @@
 """benchmarks/segmentation.py end to end on tiny networks and a tiny COCO set."""
 
-import importlib.util
 import json
 import sys
 
 import torch
 
 from segmentation_data import FRAME, TINY_DETECTOR, TINY_SWIN, write_tiny_coco
-from ssargsim.paths import REPO_ROOT
 from ssargsim.perception.segmentation import MaskRCNNConfig, SSNetConfig
 from ssargsim.perception.segmentation.config import ResNetConfig
 from ssargsim.perception.segmentation.meta_arch import build_maskrcnn, build_ssnet
 from ssargsim.perception.segmentation.weights import network_record
+import benchmark_scripts
 
 
 def test_the_benchmark_compares_both_models_on_every_set(tmp_path, monkeypatch):
@@ -25,9 +24,7 @@ def test_the_benchmark_compares_both_models_on_every_set(tmp_path, monkeypatch):
                                  build_maskrcnn)):
         files[kind] = tmp_path / f"{kind}.pt"
         torch.save(network_record(config, 1.0, FRAME) | {"model": build(config).state_dict(), "step": 0}, files[kind])
-    spec = importlib.util.spec_from_file_location("segmentation_benchmark", REPO_ROOT / "benchmarks" / "segmentation.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = benchmark_scripts.load("segmentation")
     out = tmp_path / "out"
     monkeypatch.setattr(sys, "argv", ["segmentation.py", "--data", str(data), "--ssnet", str(files["ssnet"]),
                                       "--maskrcnn", str(files["maskrcnn"]), "--also", str(files["ssnet_rgbd"]),

@@ -1,7 +1,6 @@
 """The shipped segmentation networks load and reproduce the prediction stored by
 benchmarks/segmentation_reference.py, and each carries its model card."""
 
-import importlib.util
 import json
 
 import numpy as np
@@ -10,16 +9,13 @@ import pytest
 from ssargsim.paths import REPO_ROOT
 from ssargsim.perception.segmentation.weights import SHIPPED
 from ssargsim.perception.weights_file import weights_dir
+import benchmark_scripts
 
 REFERENCE = REPO_ROOT / "tests" / "data" / "segmentation_reference"
 
 
 def _reference_module():
-    spec = importlib.util.spec_from_file_location("segmentation_reference",
-                                                  REPO_ROOT / "benchmarks" / "segmentation_reference.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return benchmark_scripts.load("segmentation_reference")
 
 
 @pytest.mark.parametrize("name", SHIPPED)

@@ -1,6 +1,5 @@
 """The shipped grasp networks load and reproduce the prediction stored by benchmarks/grasp_reference.py."""
 
-import importlib.util
 import json
 from dataclasses import replace
 
@@ -10,6 +9,7 @@ import pytest
 from ssargsim.paths import REPO_ROOT
 from ssargsim.perception.grasping.weights import SHIPPED, load_grasp_network
 from ssargsim.perception.weights_file import weights_dir
+import benchmark_scripts
 
 REFERENCE = REPO_ROOT / "tests" / "data" / "grasp_reference"
 PRESENT = [name for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()]
@@ -23,10 +23,7 @@ def _stored() -> dict:
 
 
 def _reference_module():
-    spec = importlib.util.spec_from_file_location("grasp_reference", REPO_ROOT / "benchmarks" / "grasp_reference.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return benchmark_scripts.load("grasp_reference")
 
 
 def test_argnet_is_shipped():

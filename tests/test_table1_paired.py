@@ -1,19 +1,14 @@
 """benchmarks/table1_paired.py: the image-by-image comparison of two grasp networks (McNemar)."""
 
-import importlib.util
 import json
 
 import pytest
 
-from ssargsim.paths import REPO_ROOT
+import benchmark_scripts
 
 
 def _module():
-    path = REPO_ROOT / "benchmarks" / "table1_paired.py"
-    spec = importlib.util.spec_from_file_location("table1_paired", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return benchmark_scripts.load("table1_paired")
 
 
 def _records(pattern: str) -> list[dict]:

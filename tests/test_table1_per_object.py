@@ -1,17 +1,13 @@
 """benchmarks/table1_per_object.py: per-object accuracy from per-image results."""
 
-import importlib.util
 import json
 import pytest
 
-from ssargsim.paths import REPO_ROOT
+import benchmark_scripts
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("table1_per_object", REPO_ROOT / "benchmarks" / "table1_per_object.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return benchmark_scripts.load("table1_per_object")
 
 
 def _record(name: str, correct: bool, labels: int = 10, iou: float | None = 0.5) -> dict:

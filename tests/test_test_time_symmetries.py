@@ -1,24 +1,19 @@
 """benchmarks/test_time_symmetries.py: the maps of a transformed image, brought back, are the maps of
 the image (the conventions of training's augmentation), and averaging an equivariant network changes nothing."""
 
-import importlib.util
 
 import numpy as np
 import torch
 
-from ssargsim.paths import REPO_ROOT
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.targets import rectangle_maps
 from ssargsim.perception.structures import GraspRectangles
 from ssargsim.training.argnet import _symmetry
+import benchmark_scripts
 
 
 def _module():
-    path = REPO_ROOT / "benchmarks" / "test_time_symmetries.py"
-    spec = importlib.util.spec_from_file_location("test_time_symmetries", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return benchmark_scripts.load("test_time_symmetries")
 
 
 def _maps(grasps: GraspRectangles, side: int) -> GraspMaps:
