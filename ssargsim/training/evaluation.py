@@ -27,6 +27,7 @@ from ssargsim.datasets.cornell import list_cornell_samples, load_cornell_sample
 from ssargsim.datasets.jacquard import list_jacquard_samples, load_jacquard_sample
 from ssargsim.datasets.sample import GraspSample
 from ssargsim.errors import ConfigError, InputError, MissingDataError
+from ssargsim.perception.captions import caption
 from ssargsim.perception.grasping.config import DecodeConfig
 from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.maps import GraspMaps
@@ -146,11 +147,11 @@ def overlay(image: np.ndarray, maps: GraspMaps, prediction: GraspRectangles, tru
     _draw(panels[0], truth, _TRUTH, 1)
     if len(prediction) and criterion.jaw_rule == "half_opening":
         prediction = prediction.with_jaw_sizes(prediction.openings / 2)
-    for panel, label in zip(panels, ("depth", "quality", "angle", f"width <= {width_px.max():.0f} px")):
+    labels = ("depth", "quality", "angle", f"width <= {width_px.max():.0f} px")
+    for k, (panel, label) in enumerate(zip(panels, labels)):
         _draw(panel, prediction, _PREDICTED, 2)
-        cv2.putText(panel, label, (3, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
-    cv2.putText(panels[0], title, (3, image.shape[0] - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.35, (255, 255, 255), 1,
-                cv2.LINE_AA)
+        panels[k] = caption(panel, label)
+    panels[0] = caption(panels[0], title, at="bottom")
     return np.concatenate(panels, axis=1)
 
 

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 
 from ssargsim.errors import InputError
+from ssargsim.perception.captions import caption
 
 _GOLDEN = 0.618033988749895
 
@@ -51,23 +52,8 @@ def side_by_side(images: Sequence[np.ndarray], titles: Sequence[str], height: in
         if height is not None and image.shape[0] != height:
             width = max(round(image.shape[1] * height / image.shape[0]), 1)
             image = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
-        panels.append(_titled(np.ascontiguousarray(image), title))
+        panels.append(caption(np.ascontiguousarray(image), title))
     if len({p.shape[0] for p in panels}) != 1:
         raise InputError(f"side_by_side: images of heights {[p.shape[0] for p in panels]}; give `height`")
     return np.concatenate(panels, axis=1)
 
-
-def _titled(panel: np.ndarray, title: str) -> np.ndarray:
-    """`panel` (RGB uint8) with `title` in white on a darkened box at its top left, legible at any
-    height: a rim of the text's own strokes smears small glyphs, a box does not."""
-    panel = panel.copy()
-    scale = panel.shape[0] / 720
-    font_scale, line = max(1.1 * scale, 0.4), max(1, round(2 * scale))
-    (width, height), baseline = cv2.getTextSize(title, cv2.FONT_HERSHEY_SIMPLEX, font_scale, line)
-    pad = max(2, round(6 * scale))
-    left, bottom = pad, pad + height
-    box = panel[:bottom + baseline + pad, :left + width + pad]
-    box[:] = (0.4 * box).astype(np.uint8)  # a view: darkens the panel in place
-    cv2.putText(panel, title, (left, bottom), cv2.FONT_HERSHEY_SIMPLEX, font_scale, (255, 255, 255), line,
-                cv2.LINE_AA)
-    return panel
