@@ -187,6 +187,9 @@ def test_round_recorder_writes_h264(tmp_path: Path) -> None:
         frames = [frame.to_ndarray(format="rgb24") for frame in container.decode(stream)]
     assert len(frames) == 6
     assert np.ptp(frames[0]) > 0  # the cell, not a blank picture
+    caption_rows = slice(0, 24)  # "round  attempt 0: approach, close", then "...: lift" after the grasp
+    assert np.abs(frames[0][caption_rows].astype(int) - frames[5][caption_rows]).max() > 100
+    assert np.abs(frames[0][100:].astype(int) - frames[5][100:]).mean() < 2  # the same cell below it
     assert (tmp_path / "round_a00_grasp.png").is_file()
     data = (tmp_path / "round.mp4").read_bytes()
     assert 0 <= data.find(b"moov") < data.find(b"mdat")  # +faststart: playable while it downloads

@@ -13,11 +13,16 @@ import mujoco
 import numpy as np
 
 from ssargsim.errors import ConfigError
+from ssargsim.perception.captions import caption
 from ssargsim.sim.cell import Cell
 from ssargsim.sim.overview import OverviewRenderer
 
 if TYPE_CHECKING:
     from ssargsim.bench.config import HarnessConfig
+
+
+_MOTION_AFTER = {"grasp": "lift", "lift": "carry, place, home"}
+"""The motion that follows each phase the executor reports (`Executor._emit_phase`)."""
 
 
 class H264Writer:
@@ -56,17 +61,21 @@ class RoundRecorder:
         self._next_time = 0.0
 
     def key_frame(self, data: mujoco.MjData, attempt: int, phase: str) -> None:
-        image = self._renderer.render(data)
+        """`<name>_aNN_<phase>.png`, captioned with the round, the attempt and the phase."""
+        image = caption(self._renderer.render(data), f"{self.name}  attempt {attempt}: {phase}")
         cv2.imwrite(str(self.out_dir / f"{self.name}_a{attempt:02d}_{phase}.png"), image[..., ::-1])
 
     def frame_callback(self, attempt: int) -> Callable[..., None]:
-        """A callback for the executor: video frames at the video rate, key frames on phases."""
+        """A callback for the executor: video frames at the video rate, each captioned with the
+        round, the attempt and the motion under way; key frames when a phase ends."""
+        motion = ["approach, close"]
 
         def callback(data: mujoco.MjData, phase: str | None = None) -> None:
             if phase in ("grasp", "lift"):
                 self.key_frame(data, attempt, phase)
+                motion[0] = _MOTION_AFTER[phase]
             if data.time + 1e-9 >= self._next_time:
-                self._writer.write(self._renderer.render(data))
+                self._writer.write(caption(self._renderer.render(data), f"{self.name}  attempt {attempt}: {motion[0]}"))
                 self._next_time = data.time + self._period
 
         return callback
