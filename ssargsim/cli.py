@@ -613,7 +613,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--intrinsics", required=True, help="JSON {K} or {fx, fy, cx, cy}, .npy, .txt or GraspNet meta.mat")
     p.add_argument("--camera-pose", help="T_base_camera: JSON {T}, .npy or .txt (default: grasps in the camera frame)")
     p.add_argument("--table-height", type=float, help="z of the table top in the base frame (m; needs --camera-pose)")
-    p.add_argument("--workspace-mask", help="image whose non-zero pixels bound the network's view")
+    p.add_argument("--workspace-mask", help="image whose non-zero pixels are the workspace: they bound the network's view, and "
+                        "only masks mostly inside it are targets")
     p.add_argument("--depth-scale", type=_positive_float, help="m per depth unit (default: from the .mat, else 0.001)")
     p.add_argument("--segmentation-weights", default="ssnet")
     p.add_argument("--grasp-weights", default="argnet")

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from ssargsim.bench.frame_plan import LOOKING_DOWN, mask_view, plan_frame, read_intrinsics, read_pose
+from ssargsim.bench.frame_plan import LOOKING_DOWN, in_workspace, mask_view, plan_frame, read_intrinsics, read_pose
 from ssargsim.errors import InputError, MissingDataError
 from ssargsim.perception.grasping import ArgNetConfig
 from ssargsim.perception.grasping.weights import GraspNetwork
@@ -60,6 +60,43 @@ def test_a_recorded_frame_with_the_check_gives_verified_grasps(tmp_path):
     assert record["verify"] and record["grasps"][0]["verified"]
     u, v = record["grasps"][0]["centre_uv"]
     assert 60 <= u < 100 and 40 <= v < 80
+
+
+class _TwoBoxSegmenter:
+    """The box, and a second mask off the workspace (like the robot's base on a real frame)."""
+
+    kind, path = "ssnet", None
+
+    def segment(self, rgb, depth, score_threshold=0.5):
+        box = (depth > 0) & (depth < 0.45)
+        base = np.zeros_like(box)
+        base[0:20, 130:160] = True
+        return Instances(BitMasks(np.stack([base, box])),
+                         Boxes(np.array([[130, 0, 160, 20], [60, 40, 100, 80]], float)), np.array([0.95, 0.9]))
+
+
+def test_only_masks_mostly_inside_the_workspace_are_targets(tmp_path):
+    rgb, depth, intrinsics = _files(tmp_path)
+    workspace = np.zeros((120, 160), np.uint8)
+    workspace[20:110, 20:120] = 255
+    cv2.imwrite(str(tmp_path / "workspace.png"), workspace)
+    network = GraspNetwork(_NearestNet(), ArgNetConfig(), 64, "stereo", 0, 0)
+    record = plan_frame(_TwoBoxSegmenter(), network, rgb, depth, intrinsics, tmp_path / "out",
+                        workspace_mask=tmp_path / "workspace.png")
+    assert record["segmentation"]["instances"] == 1 and record["segmentation"]["outside_workspace"] == 1
+    assert {g["mask_index"] for g in record["grasps"]} == {0}
+    u, v = record["grasps"][0]["centre_uv"]
+    assert 60 <= u < 100 and 40 <= v < 80
+
+
+def test_the_workspace_share_of_a_mask_decides():
+    workspace = np.zeros((10, 10), bool)
+    workspace[:, :5] = True
+    masks = np.zeros((4, 10, 10), bool)
+    masks[0, 0, 0:4] = True   # all inside
+    masks[1, 0, 3:7] = True   # half inside: kept (at least half)
+    masks[2, 0, 4:10] = True  # one sixth inside
+    assert in_workspace(masks, workspace).tolist() == [True, True, False, False]  # an empty mask is no target
 
 
 def test_frame_files_are_checked(tmp_path):

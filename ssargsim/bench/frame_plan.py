@@ -82,14 +82,31 @@ def read_pose(path: Path) -> np.ndarray:
     return pose
 
 
-def mask_view(mask_path: Path, shape: tuple[int, int], size: int) -> SquareView:
-    """The smallest square around a workspace mask's pixels, inside the frame."""
+WORKSPACE_SHARE = 0.5
+"""With a workspace mask, a segmented mask is a target when at least this share of its pixels
+lies inside the workspace (the rest are the robot, the bin, the floor)."""
+
+
+def read_workspace_mask(mask_path: Path, shape: tuple[int, int]) -> np.ndarray:
+    """The (H, W) bool workspace of an image whose non-zero pixels are the workspace."""
     mask = cv2.imread(str(mask_path), cv2.IMREAD_GRAYSCALE)
     if mask is None or mask.shape != shape:
         raise InputError(f"--workspace-mask {mask_path}: not a {shape[1]} x {shape[0]} image")
-    rows, cols = np.nonzero(mask)
-    if not len(rows):
+    if not mask.any():
         raise InputError(f"--workspace-mask {mask_path} is empty")
+    return mask > 0
+
+
+def in_workspace(masks: np.ndarray, workspace: np.ndarray, share: float = WORKSPACE_SHARE) -> np.ndarray:
+    """(N,) bool: which of the (N, H, W) masks have at least `share` of their pixels in `workspace`."""
+    area = masks.reshape(len(masks), -1).sum(axis=1)
+    inside = (masks & workspace).reshape(len(masks), -1).sum(axis=1)
+    return (area > 0) & (inside >= share * area)
+
+
+def mask_view(mask_path: Path, shape: tuple[int, int], size: int) -> SquareView:
+    """The smallest square around a workspace mask's pixels, inside the frame."""
+    rows, cols = np.nonzero(read_workspace_mask(mask_path, shape))
     side = min(max(rows.max() - rows.min(), cols.max() - cols.min()) + 1, *shape)
     v0 = int(np.clip((rows.min() + rows.max() + 1 - side) // 2, 0, shape[0] - side))
     u0 = int(np.clip((cols.min() + cols.max() + 1 - side) // 2, 0, shape[1] - side))
@@ -115,7 +132,11 @@ def plan_frame(segmenter: SegmentationNetwork, network: GraspNetwork, rgb_path: 
                intrinsics: Path, out: Path, camera_pose: Path | None = None, table_height: float | None = None,
                workspace_mask: Path | None = None, depth_scale: float | None = None,
                config: CascadeConfig = CascadeConfig()) -> dict:
-    """Plans on one recorded frame and writes grasps.json, masks.png, grasps.png; returns grasps.json."""
+    """Plans on one recorded frame and writes grasps.json, masks.png, grasps.png; returns grasps.json.
+
+    With a workspace mask the network's view is the square around it, and only the segmented masks
+    mostly inside it (`WORKSPACE_SHARE`) are targets, drawn and counted.
+    """
     K, mat_scale = read_intrinsics(Path(intrinsics))
     scale = depth_scale or mat_scale or 0.001
     rgb, depth = read_frame(Path(rgb_path), Path(depth_path), scale)
@@ -127,12 +148,16 @@ def plan_frame(segmenter: SegmentationNetwork, network: GraspNetwork, rgb_path: 
     began = time.perf_counter()
     instances = segmenter.segment(rgb, depth, score_threshold=config.score_threshold)
     segmentation_s = time.perf_counter() - began
+    segmented = len(instances)
+    if workspace_mask:
+        instances = instances[in_workspace(instances.masks.masks, read_workspace_mask(Path(workspace_mask), depth.shape))]
     frame = Frame(rgb, depth, K, T, view=view)
     grasps = plan_cascade(frame, instances.masks.masks, network, config, segmentation_s=segmentation_s)
     record = {
         "rgb": str(rgb_path), "depth": str(depth_path), "depth_scale_m": scale, "K": K.tolist(),
         "T_base_camera": T.tolist(), "frame": "robot base" if camera_pose else "camera, z towards the camera",
-        "segmentation": {"model": segmenter.kind, "weights": str(segmenter.path), "instances": len(instances)},
+        "segmentation": {"model": segmenter.kind, "weights": str(segmenter.path), "instances": len(instances),
+                         "outside_workspace": segmented - len(instances)},
         "grasp_network": {"model": network.name, "weights": str(network.path)},
         "verify": config.verify is not None,
         "grasps": [g.to_dict() | {"vector": g.as_vector().tolist(), "centre_uv": g.info["centre_uv"],
