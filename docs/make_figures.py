@@ -5,6 +5,8 @@
 - docs/real_frame_networks.jpg: the three shipped segmentation networks on the real RealSense
   frame of `../shared/graspnet_example`, each from `ssargsim segment` (`REAL_FRAME_WEIGHTS`),
   side by side.
+- docs/plan_real.jpg: the cascade's grasps on that frame, the `grasps.png` of `ssargsim plan`
+  with the shipped default networks (`plan_command`).
 """
 
 from __future__ import annotations
@@ -60,6 +62,21 @@ def make_real_frame_figure(out: Path = DOCS / "real_frame_networks.jpg", width: 
     return out
 
 
+def plan_command(out: Path) -> list[str]:
+    """`ssargsim plan` on the real frame with its intrinsics and workspace mask, writing to `out`."""
+    return ["plan", "--rgb", str(REAL_FRAME / "color.png"), "--depth", str(REAL_FRAME / "depth.png"),
+            "--intrinsics", str(REAL_FRAME / "meta.mat"), "--workspace-mask", str(REAL_FRAME / "workspace_mask.png"),
+            "--out", str(out)]
+
+
+def make_plan_figure(out: Path = DOCS / "plan_real.jpg") -> Path:
+    """Runs `plan_command` into a scratch folder and writes its grasps.png to `out` (JPEG)."""
+    with tempfile.TemporaryDirectory() as scratch:
+        _run(plan_command(Path(scratch)))
+        cv2.imwrite(str(out), cv2.imread(str(Path(scratch) / "grasps.png")), [cv2.IMWRITE_JPEG_QUALITY, 85])
+    return out
+
+
 def _run(command: list[str]) -> None:
     rc = main(command)
     if rc:
@@ -67,5 +84,5 @@ def _run(command: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    for figure in (make_cell_figure, make_real_frame_figure):
+    for figure in (make_cell_figure, make_real_frame_figure, make_plan_figure):
         print(f"wrote {figure()}", file=sys.stderr)
