@@ -56,4 +56,3 @@ def side_by_side(images: Sequence[np.ndarray], titles: Sequence[str], height: in
     if len({p.shape[0] for p in panels}) != 1:
         raise InputError(f"side_by_side: images of heights {[p.shape[0] for p in panels]}; give `height`")
     return np.concatenate(panels, axis=1)
-
