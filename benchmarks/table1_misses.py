@@ -63,8 +63,8 @@ def miss_kind(prediction: GraspRectangles, labels: GraspRectangles,
 def placement(record: dict, labels: GraspRectangles, mask: np.ndarray) -> dict:
     """One image: the predicted centre (px, original image) against the labelled rectangles and
     the object mask (H, W bool)."""
-    centres = labels.centers
-    predicted = np.array([record["predicted"]["x"], record["predicted"]["y"]])
+    centres, rectangle = labels.centers, predicted_rectangle(record)
+    predicted = rectangle.centers[0]
     rows, cols = np.nonzero(mask)
     centroid = np.array([cols.mean(), rows.mean()])
     u, v = np.clip(np.rint(predicted).astype(int), 0, np.array(mask.shape[::-1]) - 1)
@@ -73,9 +73,9 @@ def placement(record: dict, labels: GraspRectangles, mask: np.ndarray) -> dict:
             "prediction_to_centroid_px": float(np.linalg.norm(predicted - centroid)),
             "labels_to_centroid_px": float(np.median(np.linalg.norm(centres - centroid, axis=1))),
             "on_mask": bool(mask[v, u]),
-            "miss": miss_kind(predicted_rectangle(record), labels),
+            "miss": miss_kind(rectangle, labels),
             "correct_by_jaw_rule": {rule: bool(correct_predictions(
-                predicted_rectangle(record), labels, JacquardCriterion(jaw_rule=rule))[0]) for rule in JAW_RULES}}
+                rectangle, labels, JacquardCriterion(jaw_rule=rule))[0]) for rule in JAW_RULES}}
 
 
 def _median(values: list[float]) -> float | None:

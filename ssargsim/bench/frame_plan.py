@@ -106,7 +106,13 @@ def in_workspace(masks: np.ndarray, workspace: np.ndarray, share: float = WORKSP
 
 def mask_view(mask_path: Path, shape: tuple[int, int], size: int) -> SquareView:
     """The smallest square around a workspace mask's pixels, inside the frame."""
-    rows, cols = np.nonzero(read_workspace_mask(mask_path, shape))
+    return square_around(read_workspace_mask(mask_path, shape), size)
+
+
+def square_around(workspace: np.ndarray, size: int) -> SquareView:
+    """The smallest square around the (H, W) bool workspace's pixels, inside the frame, resampled to `size`."""
+    shape = workspace.shape
+    rows, cols = np.nonzero(workspace)
     side = min(max(rows.max() - rows.min(), cols.max() - cols.min()) + 1, *shape)
     v0 = int(np.clip((rows.min() + rows.max() + 1 - side) // 2, 0, shape[0] - side))
     u0 = int(np.clip((cols.min() + cols.max() + 1 - side) // 2, 0, shape[1] - side))
@@ -143,14 +149,15 @@ def plan_frame(segmenter: SegmentationNetwork, network: GraspNetwork, rgb_path: 
     T = read_pose(Path(camera_pose)) if camera_pose else LOOKING_DOWN
     if camera_pose is None and table_height is not None:
         raise InputError("--table-height needs --camera-pose: without a pose no base frame is known")
-    view = mask_view(Path(workspace_mask), depth.shape, network.size) if workspace_mask else None
+    workspace = read_workspace_mask(Path(workspace_mask), depth.shape) if workspace_mask else None
+    view = square_around(workspace, network.size) if workspace is not None else None
     config = replace(config, pose=replace(config.pose, table_height=table_height))
     began = time.perf_counter()
     instances = segmenter.segment(rgb, depth, score_threshold=config.score_threshold)
     segmentation_s = time.perf_counter() - began
     segmented = len(instances)
-    if workspace_mask:
-        instances = instances[in_workspace(instances.masks.masks, read_workspace_mask(Path(workspace_mask), depth.shape))]
+    if workspace is not None:
+        instances = instances[in_workspace(instances.masks.masks, workspace)]
     frame = Frame(rgb, depth, K, T, view=view)
     grasps = plan_cascade(frame, instances.masks.masks, network, config, segmentation_s=segmentation_s)
     record = {
