@@ -12,7 +12,11 @@ network), the best peak inside the mask (`CascadeConfig().decode`), and the pose
 and is held to the target's mask here. A random labelled rectangle (`labels`, top-down, the
 label recipe) is the reference. Each grasp runs on a copy of the settled scene, restored after
 each trial; the object a grasp is aimed at is resolved as the harness does (`resolve_target`).
-With `--verify`, also each network's grasp checked as the `ss-argnet-verified` variant checks it.
+With `--verify`, also each network's grasp checked as the `ss-argnet-verified` variant checks it;
+with `--centroid-prior S`, also each network's best grasp under the centroid prior
+(`DecodeConfig.centroid_prior`, rows `<network>+prior`, the same forward pass); with
+`--grconvnet-input target`, GR-ConvNet gets Algorithm 1's single-target map like the others (the
+input its Jacquard-style training data holds) instead of the whole view.
 Reported: success among executed trials (unreachable ones aside) with Wilson 95 % intervals,
 by network, pose and arrangement, and the outcomes.
 
@@ -27,6 +31,7 @@ import json
 import math
 import time
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -64,13 +69,16 @@ Peak = tuple[np.ndarray, float, float] | None
 
 
 def network_peaks(network: GraspNetwork, capture: Capture, view: SquareView, mask: np.ndarray,
-                  verify: VerifyConfig | None = None) -> tuple[Peak, Peak]:
-    """The network's best grasp inside `mask` (frame bool), fed as the cascade feeds it, and (with
+                  verify: VerifyConfig | None = None, centroid_prior: float | None = None,
+                  grconvnet_scene: bool = True) -> tuple[Peak, Peak, Peak]:
+    """The network's best grasp inside `mask` (frame bool), fed as the cascade feeds it; (with
     `verify`, else None) the best grasp once checked as the verified variant checks it
-    (`ssargsim.planning.ssargnet.verification`), both from one forward pass."""
+    (`ssargsim.planning.ssargnet.verification`); and (with `centroid_prior`, else None) the best
+    grasp under the centroid prior; all from one forward pass. GR-ConvNet sees the whole view
+    unless `grconvnet_scene` is False."""
     decode = CascadeConfig().decode
     depth = capture.depth
-    if network.name == "grconvnet":  # the whole scene, as GR-ConvNet is used
+    if network.name == "grconvnet" and grconvnet_scene:  # the whole scene, as GR-ConvNet is used
         single = view.crop(depth)
     else:
         if network.view == "object":
@@ -85,10 +93,12 @@ def network_peaks(network: GraspNetwork, capture: Capture, view: SquareView, mas
         centre = view.to_frame(np.array([[found.cols[0], found.rows[0]]], dtype=float))[0]
         return centre, float(found.angles[0]), float(found.widths[0]) * view.scale
 
+    prior = None if centroid_prior is None else first(
+        decode_grasps(maps, replace(decode, centroid_prior=centroid_prior), mask=view.crop(mask)))
     if verify is None:
-        return first(peaks), None
+        return first(peaks), None, prior
     checked = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, depth, capture.K, view, decode.max_grasps, verify)
-    return first(peaks), first(checked.peaks)
+    return first(peaks), first(checked.peaks), prior
 
 
 def main() -> None:
@@ -100,6 +110,10 @@ def main() -> None:
                         help="a shipped name or a weights path (repeatable; default: every shipped grasp network)")
     parser.add_argument("--verify", action="store_true",
                         help="also each network's grasp checked against the target's feasible antipodal grasps")
+    parser.add_argument("--centroid-prior", type=float, default=None, metavar="S",
+                        help="also each network's best grasp under the centroid prior (sigma S RMS radii; rows <network>+prior)")
+    parser.add_argument("--grconvnet-input", choices=("scene", "target"), default="scene",
+                        help="GR-ConvNet's input: the whole view (its own use) or Algorithm 1's single-target map")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -137,10 +151,14 @@ def main() -> None:
                              float(sample.grasps.openings[k]) * view.scale)
                     candidates.append(("labels", "top-down", label))
                 for name, network in networks.items():
-                    peak, checked = network_peaks(network, capture, view, mask, VerifyConfig() if args.verify else None)
+                    peak, checked, prior = network_peaks(network, capture, view, mask,
+                                                         VerifyConfig() if args.verify else None, args.centroid_prior,
+                                                         args.grconvnet_input == "scene")
                     candidates += [(name, pose, peak) for pose in POSES]
                     if args.verify:
                         candidates += [(f"{name}+verified", pose, checked) for pose in POSES]
+                    if args.centroid_prior is not None:
+                        candidates += [(f"{name}+prior", pose, prior) for pose in POSES]
                 for name, pose, peak in candidates:
                     trial = {"scene": scene, "object": sample.name, "arrangement": sample.arrangement,
                              "network": name, "pose": pose}
@@ -186,13 +204,17 @@ def write_summary(args: argparse.Namespace, trials: list[dict], wall_s: float) -
             rows.append(f"| {network} | {pose} | {arrangement} | {len(chosen)} | {len(executed)} | {100 * rate:.1f} % "
                         f"[{100 * low:.1f}, {100 * high:.1f}] | {', '.join(f'{k} {v}' for k, v in sorted(outcomes.items()))} |")
     record = {"objects": args.objects, "scenes": args.scenes, "seed": args.seed, "first_scene": FIRST_SCENE,
-              "networks": args.network, "commit": git_commit(), "wall_s": wall_s, "summary": summary}
+              "networks": args.network, "centroid_prior": args.centroid_prior, "grconvnet_input": args.grconvnet_input,
+              "commit": git_commit(), "wall_s": wall_s, "summary": summary}
     (args.out / "summary.json").write_text(json.dumps(record, indent=1))
     table = "\n".join(["| network | pose | arrangement | targets | executed | success (Wilson 95 %) | outcomes |",
                        "|---|---|---|---:|---:|---|---|", *rows])
     command = (f"MUJOCO_GL=egl OMP_NUM_THREADS=1 python benchmarks/grasp_trials.py --objects {args.objects} "
                f"--scenes {args.scenes} --seed {args.seed}"
-               + "".join(f" --network {n}" for n in args.network or []) + " --verify" * args.verify + f" --out {args.out}")
+               + "".join(f" --network {n}" for n in args.network or []) + " --verify" * args.verify
+               + (f" --centroid-prior {args.centroid_prior:g}" if args.centroid_prior is not None else "")
+               + (f" --grconvnet-input {args.grconvnet_input}" if args.grconvnet_input != "scene" else "")
+               + f" --out {args.out}")
     (args.out / "summary.md").write_text(
         f"# Each network's best grasp per target, executed ({args.objects} objects, {args.scenes} scenes, seed "
         f"{args.seed})\n\nCommand: `{command}`; commit {record['commit']['commit'][:12]}"
