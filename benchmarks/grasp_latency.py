@@ -3,8 +3,10 @@
 Batch 1, 1-channel 240x240 input, channels_last, eval mode under torch.inference_mode, the
 thread count fixed (2 by default); each model as built and with its batch norms folded into
 the convolutions (fold_batch_norm), and as built under bfloat16 CPU autocast
-(`ssargsim.perception.precision`; `--precision bfloat16` of the planners and evaluations), all
-taking turns run by run. Prints parameters, multiply-accumulates per forward pass (torch's
+(`ssargsim.perception.precision`; `--precision bfloat16` of the planners and evaluations), and
+(`--variants int8`, not by default) statically quantised to int8 (torch's FX graph-mode
+quantisation with the x86 backend's default configuration, calibrated on 8 random inputs: the
+timing does not depend on the weights), all taking turns run by run. Prints parameters, multiply-accumulates per forward pass (torch's
 FlopCounterMode, halved) and the median, 10th and 90th percentiles (ms) of --runs timed forward
 passes after --warmup untimed ones. Target: ARG-Net <= 25 ms.
 
@@ -15,15 +17,18 @@ floor no float32 implementation of the same network is likely to beat on the hos
 idle machine: other processes on the same cores stall the thread team (a p90 far above the
 median shows it).
 
-    python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10] [--variants plain folded bf16]
+    python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10] [--variants plain folded bf16 int8]
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
+import warnings
 
 import numpy as np
 import torch
+from torch import nn
 from torch.utils.flop_counter import FlopCounterMode
 
 from timing import turns_ms
@@ -33,8 +38,8 @@ from ssargsim.perception.grasping.inference import fold_batch_norm
 from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.precision import inference
 
-VARIANTS = ("plain", "folded", "bf16")
-"""The forms timed: as built, batch norms folded, bfloat16 autocast."""
+VARIANTS = ("plain", "folded", "bf16", "int8")
+"""The forms timed: as built, batch norms folded, bfloat16 autocast, int8 (static quantisation)."""
 
 MODELS = {
     "ARG-Net": ArgNetConfig(),
@@ -70,13 +75,43 @@ def _bfloat16(model: torch.nn.Module, image: torch.Tensor) -> object:
         return model(image)
 
 
+class _Trunk(nn.Module):
+    """A grasp network's layers up to the heads' convolution (B, 4, H, W): the part FX can trace
+    (the input check and the `GraspMaps` output stay outside)."""
+
+    def __init__(self, model: nn.Module) -> None:
+        super().__init__()
+        self.encoder, self.body, self.decoder, self.heads = model.encoder, model.body, model.decoder, model.heads.conv
+
+    def forward(self, image: torch.Tensor) -> torch.Tensor:
+        return self.heads(self.decoder(self.body(self.encoder(image))))
+
+
+def int8_model(model: nn.Module, size: int) -> nn.Module:
+    """`model`'s trunk statically quantised to int8 (x86 backend; activations calibrated on 8 random
+    inputs in [-1, 1]). torch.ao.quantization is deprecated in favour of torchao; it still runs."""
+    from torch.ao.quantization import get_default_qconfig_mapping
+    from torch.ao.quantization.quantize_fx import convert_fx, prepare_fx
+
+    torch.backends.quantized.engine = "x86"
+    trunk = _Trunk(copy.deepcopy(model).to(memory_format=torch.contiguous_format)).eval()
+    example = torch.rand(1, 1, size, size) * 2 - 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        prepared = prepare_fx(trunk, get_default_qconfig_mapping("x86"), example_inputs=(example,))
+        with torch.inference_mode():
+            for _ in range(8):
+                prepared(torch.rand(1, 1, size, size) * 2 - 1)
+        return convert_fx(prepared)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--size", type=int, default=240)
     parser.add_argument("--runs", type=int, default=50)
     parser.add_argument("--warmup", type=int, default=10)
-    parser.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS),
+    parser.add_argument("--variants", nargs="+", choices=VARIANTS, default=["plain", "folded", "bf16"],
                         help="the forms to time (bf16 is emulated, and very slow, on a CPU without bfloat16 units)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -97,6 +132,10 @@ def main() -> None:
     if "bf16" in args.variants:
         for name in MODELS:
             calls[name, "bf16"] = lambda model=models[name, "plain"]: _bfloat16(model, image)
+    if "int8" in args.variants:
+        plain_image = image.contiguous()
+        for name in MODELS:
+            calls[name, "int8"] = lambda model=int8_model(models[name, "plain"], args.size): model(plain_image)
     macs_of = {name: multiply_accumulates(models[name, "plain"], image) for name in MODELS}
     for (name, variant), times in turns_ms(calls, args.runs, args.warmup).items():
         parameters = count_parameters(models[name, "plain"])
