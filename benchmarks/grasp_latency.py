@@ -6,8 +6,8 @@ the convolutions (fold_batch_norm), and as built under bfloat16 CPU autocast
 (`ssargsim.perception.precision`; `--precision bfloat16` of the planners and evaluations), and
 (`--variants int8`, not by default) statically quantised to int8 (torch's FX graph-mode
 quantisation with the x86 backend's default configuration, calibrated on 8 random inputs: the
-timing does not depend on the weights), all taking turns run by run. Prints parameters, multiply-accumulates per forward pass (torch's
-FlopCounterMode, halved) and the median, 10th and 90th percentiles (ms) of --runs timed forward
+timing does not depend on the weights), all taking turns run by run. Prints parameters,
+multiply-accumulates per forward pass (torch's FlopCounterMode, halved) and the median, 10th and 90th percentiles (ms) of --runs timed forward
 passes after --warmup untimed ones. Target: ARG-Net <= 25 ms.
 
 It also times the host's float32 matrix product (2048 x 2048, the same threads; the best of 10)
@@ -17,7 +17,8 @@ floor no float32 implementation of the same network is likely to beat on the hos
 idle machine: other processes on the same cores stall the thread team (a p90 far above the
 median shows it).
 
-    python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10] [--variants plain folded bf16 int8]
+    python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10] \
+        [--variants plain folded bf16 int8]
 """
 
 from __future__ import annotations

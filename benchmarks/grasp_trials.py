@@ -111,7 +111,8 @@ def main() -> None:
     parser.add_argument("--verify", action="store_true",
                         help="also each network's grasp checked against the target's feasible antipodal grasps")
     parser.add_argument("--centroid-prior", type=float, default=None, metavar="S",
-                        help="also each network's best grasp under the centroid prior (sigma S RMS radii; rows <network>+prior)")
+                        help="also each network's best grasp under the centroid prior (sigma S RMS radii; "
+                             "rows <network>+prior)")
     parser.add_argument("--grconvnet-input", choices=("scene", "target"), default="scene",
                         help="GR-ConvNet's input: the whole view (its own use) or Algorithm 1's single-target map")
     parser.add_argument("--out", type=Path, required=True)
@@ -204,8 +205,8 @@ def write_summary(args: argparse.Namespace, trials: list[dict], wall_s: float) -
             rows.append(f"| {network} | {pose} | {arrangement} | {len(chosen)} | {len(executed)} | {100 * rate:.1f} % "
                         f"[{100 * low:.1f}, {100 * high:.1f}] | {', '.join(f'{k} {v}' for k, v in sorted(outcomes.items()))} |")
     record = {"objects": args.objects, "scenes": args.scenes, "seed": args.seed, "first_scene": FIRST_SCENE,
-              "networks": args.network, "centroid_prior": args.centroid_prior, "grconvnet_input": args.grconvnet_input,
-              "commit": git_commit(), "wall_s": wall_s, "summary": summary}
+              "networks": args.network, "centroid_prior": args.centroid_prior,
+              "grconvnet_input": args.grconvnet_input, "commit": git_commit(), "wall_s": wall_s, "summary": summary}
     (args.out / "summary.json").write_text(json.dumps(record, indent=1))
     table = "\n".join(["| network | pose | arrangement | targets | executed | success (Wilson 95 %) | outcomes |",
                        "|---|---|---|---:|---:|---|---|", *rows])

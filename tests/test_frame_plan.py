@@ -6,7 +6,9 @@ import cv2
 import numpy as np
 import pytest
 
-from ssargsim.bench.frame_plan import LOOKING_DOWN, in_workspace, mask_view, plan_frame, read_intrinsics, read_pose
+from ssargsim.bench.frame_plan import (
+    LOOKING_DOWN, in_workspace, plan_frame, read_intrinsics, read_pose, read_workspace_mask, square_around,
+)
 from ssargsim.errors import InputError, MissingDataError
 from ssargsim.perception.grasping import ArgNetConfig
 from ssargsim.perception.grasping.weights import GraspNetwork
@@ -111,7 +113,7 @@ def test_frame_files_are_checked(tmp_path):
     mask = np.zeros((120, 160), np.uint8)
     mask[10:30, 40:100] = 255
     cv2.imwrite(str(tmp_path / "mask.png"), mask)
-    view = mask_view(tmp_path / "mask.png", (120, 160), 64)
+    view = square_around(read_workspace_mask(tmp_path / "mask.png", (120, 160)), 64)
     assert (view.u0, view.v0, view.side) == (40, 0, 60)
     rgb, depth, intrinsics = _files(tmp_path)
     network = GraspNetwork(_NearestNet(), ArgNetConfig(), 64, "stereo", 0, 0)

@@ -104,11 +104,6 @@ def in_workspace(masks: np.ndarray, workspace: np.ndarray, share: float = WORKSP
     return (area > 0) & (inside >= share * area)
 
 
-def mask_view(mask_path: Path, shape: tuple[int, int], size: int) -> SquareView:
-    """The smallest square around a workspace mask's pixels, inside the frame."""
-    return square_around(read_workspace_mask(mask_path, shape), size)
-
-
 def square_around(workspace: np.ndarray, size: int) -> SquareView:
     """The smallest square around the (H, W) bool workspace's pixels, inside the frame, resampled to `size`."""
     shape = workspace.shape
