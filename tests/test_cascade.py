@@ -344,3 +344,36 @@ def test_cascade_config_margins_are_checked() -> None:
         CascadeConfig(workspace_margin=-0.01)
     with pytest.raises(ConfigError, match="mask_overlap"):
         CascadeConfig(mask_overlap=1.0)
+
+
+
+class _TopNet(nn.Module):
+    """Quality falling from 0.9 at the view's top row to 0.4 at its bottom; angle 0; width 30 px."""
+
+    def forward(self, images: torch.Tensor) -> GraspMaps:
+        ramp = torch.linspace(0.9, 0.4, images.shape[-2])[:, None].expand_as(images).contiguous()
+        return GraspMaps(ramp, torch.ones_like(images), torch.zeros_like(images), torch.full_like(images, 0.2))
+
+
+def test_a_retry_seeks_a_new_grasp_of_the_target_only_when_asked() -> None:
+    depth = np.full((160, 200), 0.5, np.float32)
+    masks = np.zeros((1, 160, 200), bool)
+    masks[0, 40:120, 60:140] = True  # one box top, 80 mm above the table: 67 mm square at 0.42 m
+    depth[masks[0]] = 0.42
+    frame = Frame(np.zeros((160, 200, 3), np.uint8), depth, K, T_BASE_CAMERA)
+    network, fingers = GraspNetwork(_TopNet(), ArgNetConfig(), 64, "stereo", 0, 0), Fingers(lambda gap: 0.02)
+    best = np.array(plan_cascade(frame, masks, network, CascadeConfig(), fingers)[0].info["surface_point"])
+    # the mask's top row, frame row 40 (view row 16): 40 px above the centre row 80 at 0.42 m, +y in the
+    # base frame; at its left end (ties go in raster order)
+    assert best[1] == pytest.approx(40 * 0.42 / 500.0, abs=2e-3) and best[0] < -0.02
+    again = plan_cascade(frame, masks, network, CascadeConfig(), fingers, misses=[best])
+    assert np.allclose(again[0].info["surface_point"], best)  # as the paper: the same grasp again
+    retry = CascadeConfig(retry_radius=0.03)
+    new = np.array(plan_cascade(frame, masks, network, retry, fingers, misses=[best])[0].info["surface_point"])
+    assert np.linalg.norm(new - best) >= 0.03 and new[1] == pytest.approx(best[1])  # the top row, 3 cm on
+    assert plan_cascade(frame, masks, network, retry, fingers)[0].info["surface_point"] == list(best)  # no miss yet
+    everywhere = [best + [dx, dy, 0.0] for dx in np.linspace(-0.04, 0.04, 5) for dy in np.linspace(-0.08, 0.0, 5)]
+    assert np.allclose(plan_cascade(frame, masks, network, retry, fingers, misses=everywhere)[0].info["surface_point"],
+                       best)  # no pixel left far from a miss: the best peak again
+    with pytest.raises(ConfigError, match="retry_radius"):
+        CascadeConfig(retry_radius=0.0)

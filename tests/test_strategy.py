@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from ssargsim.errors import InputError
-from ssargsim.planning.strategy import height_layers, highest_first, misses_near, object_heights, outside_workspace
+from ssargsim.planning.strategy import (height_layers, highest_first, misses_near, near_misses, object_heights,
+                                       outside_workspace)
 
 
 def _scene() -> tuple[np.ndarray, np.ndarray]:
@@ -67,3 +68,12 @@ def test_objects_outside_the_workspace_by_more_than_the_margin():
 def test_shapes_are_checked():
     with pytest.raises(InputError, match="expected"):
         object_heights(np.zeros((4, 6, 3)), np.zeros((4, 5), dtype=int), [1])
+
+
+def test_near_misses_marks_the_points_within_the_radius_of_a_failed_grasp() -> None:
+    points = np.zeros((2, 3, 3))
+    points[..., 0] = [[0.00, 0.01, 0.05], [0.02, 0.03, 0.10]]  # x (m) along a row of points
+    points[1, 2] = np.nan  # no depth
+    near = near_misses(points, [np.array([0.0, 0.0, 0.0])], 0.025)
+    assert near.tolist() == [[True, True, False], [True, False, False]]
+    assert not near_misses(points, [], 0.025).any()

@@ -271,6 +271,11 @@ class CascadeConfig:
     Table III's 1105). Tuning seeds (offset 0, paper profile): C_R 27.2 % without, 27.9 % with it."""
     miss_radius: float = 0.02
     """How near (m) a failed grasp's surface point lies to a target's points to count as its failure."""
+    retry_radius: float | None = None
+    """On a target failed on: its mask's pixels whose points lie within this distance (m, base
+    frame) of a failed grasp's surface point are left out of the peak search, so the retry is a
+    new grasp, not the one that failed (a variant, not the paper's); where that leaves no peak,
+    the whole mask. None: as the paper, the best peak again."""
     min_mask_pixels: int = 150
     """Masks with fewer valid-depth pixels are dropped (frame pixels)."""
     mask_overlap: float | None = None
@@ -295,6 +300,10 @@ class CascadeConfig:
         if self.give_up_after is not None and (isinstance(self.give_up_after, bool) or not isinstance(self.give_up_after, int)
                                                or self.give_up_after < 1):
             raise ConfigError(f"CascadeConfig.give_up_after = {self.give_up_after!r}; give an integer >= 1 or None")
+        if self.retry_radius is not None and not (
+                isinstance(self.retry_radius, (int, float)) and not isinstance(self.retry_radius, bool)
+                and self.retry_radius > 0.0):
+            raise ConfigError(f"CascadeConfig.retry_radius = {self.retry_radius!r}; give metres > 0 or None")
         if not self.miss_radius > 0.0:
             raise ConfigError(f"CascadeConfig.miss_radius = {self.miss_radius!r}; it must be > 0 m")
         if not (isinstance(self.follow_margin, (int, float)) and self.follow_margin >= 0.0):

@@ -82,6 +82,18 @@ def misses_near(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], miss
     return counts
 
 
+def near_misses(points: np.ndarray, misses: Sequence[np.ndarray], radius: float) -> np.ndarray:
+    """(H, W) bool: the points (H, W, 3, base frame, m; NaN where invalid) lying within `radius`
+    (m) of any failed grasp's surface point in `misses`."""
+    near = np.zeros(points.shape[:2], dtype=bool)
+    valid = np.isfinite(points).all(axis=-1)
+    if len(misses) and valid.any():
+        failed = np.asarray(misses, dtype=float).reshape(-1, 3)
+        own = points[valid]
+        near[valid] = (np.linalg.norm(own[None, :, :] - failed[:, None, :], axis=2) < radius).any(axis=0)
+    return near
+
+
 def highest_first(heights: Mapping[int, float], failures: Mapping[int, int] | None = None,
                   give_up_after: int | None = None) -> list[int]:
     """Object ids, the highest first; those failed on at least `give_up_after` times go last."""

@@ -47,7 +47,8 @@ from ssargsim.planning.ssargnet.uncovered import uncovered_targets
 from ssargsim.planning.ssargnet.verification import verify_in_view
 from ssargsim.perception.structures.square_view import SquareView
 from ssargsim.planning.ssargnet.view import following_view, object_view, workspace_view
-from ssargsim.planning.strategy import height_layers, highest_first, misses_near, object_heights, outside_workspace
+from ssargsim.planning.strategy import (height_layers, highest_first, misses_near, near_misses, object_heights,
+                                       outside_workspace)
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
 
 
@@ -94,6 +95,17 @@ def distinct_masks(masks: np.ndarray, candidates: np.ndarray, max_overlap: float
             kept.append(int(k))
             covered |= grid[k]
     return np.asarray(kept, dtype=np.int64)
+
+
+def _retry_mask(frame: Frame, mask: np.ndarray, mask_view: np.ndarray, view: SquareView,
+                misses: Sequence[np.ndarray], config: CascadeConfig) -> np.ndarray:
+    """The target's mask in the view for the peak search: with `config.retry_radius`, without the
+    pixels whose points lie that near a failed grasp (the whole mask if none is left)."""
+    if config.retry_radius is None:
+        return mask_view
+    points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, 1, where=mask)
+    kept = view.crop(mask & ~near_misses(points, misses, config.retry_radius)) & mask_view
+    return kept if kept.any() else mask_view
 
 
 def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
@@ -202,7 +214,10 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         timing["separation"] += time.perf_counter() - clock
         clock = time.perf_counter()
         maps = network.maps(single)
-        peaks = decode_grasps(maps, config.decode, mask=mask_view)
+        peaks = decode_grasps(maps, config.decode, mask=_retry_mask(frame, mask & measured, mask_view, view, misses,
+                                                                 config) if failures.get(target) else mask_view)
+        if not len(peaks) and failures.get(target) and config.retry_radius is not None:
+            peaks = decode_grasps(maps, config.decode, mask=mask_view)  # nothing new left: the best peak again
         verified = np.zeros(len(peaks), dtype=bool)
         if config.verify is not None:
             checked = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, frame.depth, frame.K, view,

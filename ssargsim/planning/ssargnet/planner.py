@@ -14,6 +14,8 @@
   ss-argnet-centroid       ARG-Net's quality weighted towards the centre of each target's mask
                            (`DecodeConfig.centroid_prior` = 3 RMS radii, chosen on the grasp data's
                            validation objects; a variant, not the paper's)
+  ss-argnet-retry          on a target already failed on, the grasp sought 3 cm or more from the
+                           failed grasps (`CascadeConfig.retry_radius`; a variant, not the paper's)
   ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
                            in the observed depth, the verified ones first (a variant, not the
                            paper's: `ssargsim.planning.ssargnet.verification`)
@@ -44,6 +46,7 @@
   ss-argnet-plus-oracle-masks  `ss-argnet-plus` on ground-truth masks (privileged: its segmentation
                            stage's ceiling)
   ss-argnet-plus-rgbd      `ss-argnet-plus` on the RGB-D SS-Net's masks (`ssnet_rgbd` weights)
+  ss-argnet-oracle-masks-retry  `ss-argnet-retry` on ground-truth masks (privileged)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
 """
@@ -185,6 +188,10 @@ ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(Cascade
 RGBDMasksPlanner = register_planner("ss-argnet-rgbd")(_ss_argnet(CascadeConfig(), segmentation="ssnet_rgbd"))
 CentroidPlanner = register_planner("ss-argnet-centroid")(_ss_argnet(CascadeConfig(
     decode=replace(CascadeConfig().decode, centroid_prior=3.0))))
+RETRY_RADIUS = 0.03
+"""m: wider than the 2F-85's 22 mm pads, so a retry's pads do not land where the failed ones did
+(set before any run, not tuned)."""
+RetryPlanner = register_planner("ss-argnet-retry")(_ss_argnet(CascadeConfig(retry_radius=RETRY_RADIUS)))
 VerifiedPlanner = register_planner("ss-argnet-verified")(_ss_argnet(CascadeConfig(verify=VerifyConfig())))
 _VERIFIED_TOP_DOWN = CascadeConfig(verify=VerifyConfig(), pose=PoseConfig(align_normal=False))
 VerifiedTopDownPlanner = register_planner("ss-argnet-verified-4dof")(_ss_argnet(_VERIFIED_TOP_DOWN))
@@ -227,4 +234,5 @@ def _oracle_masks(config: CascadeConfig) -> type[CascadePlanner]:
 
 OracleMasksPlanner = register_planner("ss-argnet-oracle-masks")(_oracle_masks(CascadeConfig()))
 PlusOracleMasksPlanner = register_planner("ss-argnet-plus-oracle-masks")(_oracle_masks(_PLUS))
-
+RetryOracleMasksPlanner = register_planner("ss-argnet-oracle-masks-retry")(
+    _oracle_masks(CascadeConfig(retry_radius=RETRY_RADIUS)))
