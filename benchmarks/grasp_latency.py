@@ -6,7 +6,9 @@ the convolutions (fold_batch_norm), and as built under bfloat16 CPU autocast
 (`ssargsim.perception.precision`; `--precision bfloat16` of the planners and evaluations), and
 (`--variants int8`, not by default) statically quantised to int8 (torch's FX graph-mode
 quantisation with the x86 backend's default configuration, calibrated on 8 random inputs: the
-timing does not depend on the weights), all taking turns run by run. Prints parameters,
+timing does not depend on the weights), and (`--variants compiled`, not by default) compiled by
+torch.compile (inductor, with its freezing of the weights; the compilation, 5–25 s, happens
+before the timing), all taking turns run by run. Prints parameters,
 multiply-accumulates per forward pass (torch's FlopCounterMode, halved) and the median, 10th and 90th percentiles (ms) of --runs timed forward
 passes after --warmup untimed ones. Target: ARG-Net <= 25 ms.
 
@@ -18,7 +20,7 @@ idle machine: other processes on the same cores stall the thread team (a p90 far
 median shows it).
 
     python benchmarks/grasp_latency.py [--threads 2] [--size 240] [--runs 50] [--warmup 10] \
-        [--variants plain folded bf16 int8]
+        [--variants plain folded bf16 int8 compiled]
 """
 
 from __future__ import annotations
@@ -39,8 +41,9 @@ from ssargsim.perception.grasping.inference import fold_batch_norm
 from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.precision import inference
 
-VARIANTS = ("plain", "folded", "bf16", "int8")
-"""The forms timed: as built, batch norms folded, bfloat16 autocast, int8 (static quantisation)."""
+VARIANTS = ("plain", "folded", "bf16", "int8", "compiled")
+"""The forms timed: as built, batch norms folded, bfloat16 autocast, int8 (static quantisation),
+torch.compile."""
 
 MODELS = {
     "ARG-Net": ArgNetConfig(),
@@ -106,6 +109,18 @@ def int8_model(model: nn.Module, size: int) -> nn.Module:
         return convert_fx(prepared)
 
 
+def compiled_model(model: nn.Module, image: torch.Tensor) -> nn.Module:
+    """`model` compiled by torch.compile (inductor; weights frozen as constants, which folds the
+    batch norms), compiled here by one call on `image` under inference mode."""
+    import torch._inductor.config as inductor
+
+    inductor.freezing = True
+    compiled = torch.compile(model)
+    with torch.inference_mode():
+        compiled(image)
+    return compiled
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--threads", type=int, default=2)
@@ -137,6 +152,9 @@ def main() -> None:
         plain_image = image.contiguous()
         for name in MODELS:
             calls[name, "int8"] = lambda model=int8_model(models[name, "plain"], args.size): model(plain_image)
+    if "compiled" in args.variants:
+        for name in MODELS:
+            calls[name, "compiled"] = lambda model=compiled_model(models[name, "plain"], image): model(image)
     macs_of = {name: multiply_accumulates(models[name, "plain"], image) for name in MODELS}
     for (name, variant), times in turns_ms(calls, args.runs, args.warmup).items():
         parameters = count_parameters(models[name, "plain"])
