@@ -14,6 +14,8 @@
   ss-argnet-centroid       ARG-Net's quality weighted towards the centre of each target's mask
                            (`DecodeConfig.centroid_prior` = 3 RMS radii, chosen on the grasp data's
                            validation objects; a variant, not the paper's)
+  ss-argnet-contact        the fingertips kept off the table only down to where they meet the target
+                           (`PoseConfig.contact_slack` = 1 cm, as in `ss-argnet-plus`; a variant)
   ss-argnet-retry          on a target already failed on, the grasp sought 3 cm or more from the
                            failed grasps (`CascadeConfig.retry_radius`; a variant, not the paper's)
   ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
@@ -189,6 +191,10 @@ ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(Cascade
 RGBDMasksPlanner = register_planner("ss-argnet-rgbd")(_ss_argnet(CascadeConfig(), segmentation="ssnet_rgbd"))
 CentroidPlanner = register_planner("ss-argnet-centroid")(_ss_argnet(CascadeConfig(
     decode=replace(CascadeConfig().decode, centroid_prior=3.0))))
+CONTACT_SLACK = 0.01
+"""m: the fingertips clear the table down to the predicted width less this (set before measuring)."""
+ContactPlanner = register_planner("ss-argnet-contact")(
+    _ss_argnet(CascadeConfig(pose=PoseConfig(contact_slack=CONTACT_SLACK))))
 RETRY_RADIUS = 0.03
 """m: wider than the 2F-85's 22 mm pads, so a retry's pads do not land where the failed ones did
 (set before any run, not tuned)."""
@@ -204,7 +210,7 @@ VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-unco
 _PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002),
                                                         after_miss=AntipodalConfig(opening_margin=0.002, parallel=0.5)),
                uncovered=UncoveredConfig(),
-               pose=PoseConfig(align_normal=False, contact_slack=0.01), follow_target=True, follow_margin=0.055,
+               pose=PoseConfig(align_normal=False, contact_slack=CONTACT_SLACK), follow_target=True, follow_margin=0.055,
                workspace_margin=0.05)
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
 PlusBalancedPlanner = register_planner("ss-argnet-plus-balanced")(
