@@ -49,6 +49,8 @@
                            stage's ceiling)
   ss-argnet-plus-rgbd      `ss-argnet-plus` on the RGB-D SS-Net's masks (`ssnet_rgbd` weights)
   ss-argnet-plus-retry     `ss-argnet-plus` with the retry of `ss-argnet-retry`
+  ss-argnet-plus-unverified  `ss-argnet-plus` without the check of the peaks against the feasible
+                           antipodal grasps (its ablation: the network's peaks as they come)
   ss-argnet-oracle-masks-retry  `ss-argnet-retry` on ground-truth masks (privileged)
 The shipped SS-Net and ARG-Net weights are used unless a planner is built with others. torch is imported
 when a cascade planner is built, not when the registry loads (listing planners stays light).
@@ -222,6 +224,7 @@ PlusSupportMasksPlanner = register_planner("ss-argnet-plus-support-masks")(
 PlusDistinctMasksPlanner = register_planner("ss-argnet-plus-nms")(_ss_argnet(replace(_PLUS, mask_overlap=0.5)))
 PlusNoCollisionFreePlanner = register_planner("ss-argnet-plus-no-cf")(_ss_argnet(replace(_PLUS, collision_free=False)))
 PlusRGBDPlanner = register_planner("ss-argnet-plus-rgbd")(_ss_argnet(_PLUS, segmentation="ssnet_rgbd"))
+PlusUnverifiedPlanner = register_planner("ss-argnet-plus-unverified")(_ss_argnet(replace(_PLUS, verify=None)))
 PlusRetryPlanner = register_planner("ss-argnet-plus-retry")(_ss_argnet(replace(_PLUS, retry_radius=RETRY_RADIUS)))
 
 
