@@ -11,7 +11,8 @@ One planning cycle on an RGB-D frame (robust depth, Eq. 1):
      `follow_target`, a variant, the same square moved onto a target that has left it or lies
      within `follow_margin` of its edge);
   4. grasp prediction: the network's four maps, the best peaks inside the target's mask (with
-     `verify`, checked against the target's feasible antipodal grasps, the verified ones first);
+     `verify`, checked against the target's feasible antipodal grasps, the verified ones first;
+     with `retry_radius`, a variant, away from the grasps that failed on it);
   5. pose: each peak to a 7-DoF grasp in the base frame (Eq. 9–16, `ssargsim.planning.pose`),
      closing to the predicted width (or the full stroke with `fixed_width`);
   6. with `uncovered` (a variant), a frame whose masks gave no grasp is planned again on the
@@ -214,10 +215,11 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         timing["separation"] += time.perf_counter() - clock
         clock = time.perf_counter()
         maps = network.maps(single)
-        peaks = decode_grasps(maps, config.decode, mask=_retry_mask(frame, mask & measured, mask_view, view, misses,
-                                                                 config) if failures.get(target) else mask_view)
-        if not len(peaks) and failures.get(target) and config.retry_radius is not None:
-            peaks = decode_grasps(maps, config.decode, mask=mask_view)  # nothing new left: the best peak again
+        search = _retry_mask(frame, mask & measured, mask_view, view, misses, config) if failures.get(target) \
+            else mask_view
+        peaks = decode_grasps(maps, config.decode, mask=search)
+        if not len(peaks) and search is not mask_view:  # no peak away from the misses: the best one again
+            peaks = decode_grasps(maps, config.decode, mask=mask_view)
         verified = np.zeros(len(peaks), dtype=bool)
         if config.verify is not None:
             checked = verify_in_view(peaks, maps.quality[0, 0].numpy(), mask, frame.depth, frame.K, view,

@@ -212,8 +212,8 @@ VerifiedTopDownUncoveredPlanner = register_planner("ss-argnet-verified-4dof-unco
 _PLUS = replace(_VERIFIED_TOP_DOWN, verify=VerifyConfig(relaxed=AntipodalConfig(opening_margin=0.002),
                                                         after_miss=AntipodalConfig(opening_margin=0.002, parallel=0.5)),
                uncovered=UncoveredConfig(),
-               pose=PoseConfig(align_normal=False, contact_slack=CONTACT_SLACK), follow_target=True, follow_margin=0.055,
-               workspace_margin=0.05)
+               pose=PoseConfig(align_normal=False, contact_slack=CONTACT_SLACK), follow_target=True,
+               follow_margin=0.055, workspace_margin=0.05)
 PlusPlanner = register_planner("ss-argnet-plus")(_ss_argnet(_PLUS))
 PlusBalancedPlanner = register_planner("ss-argnet-plus-balanced")(
     _ss_argnet(replace(_PLUS, verify=replace(_PLUS.verify, balance_m=0.02))))
