@@ -63,6 +63,12 @@ def failed_surface_point(feedback: Feedback) -> np.ndarray | None:
     return np.asarray(feedback.grasp.info["surface_point"], dtype=float)
 
 
+def _within(points: np.ndarray, misses: np.ndarray, radius: float) -> np.ndarray:
+    """(M, N) bool: which of the N points (N, 3, m) lie within `radius` (m) of each of the M
+    failed grasps' surface points `misses` (M, 3, m)."""
+    return np.linalg.norm(points[None, :, :] - misses[:, None, :], axis=2) < radius
+
+
 def misses_near(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], misses: Sequence[np.ndarray],
                 radius: float) -> dict[int, int]:
     """How many of the failed grasps' surface points `misses` (base frame, m) lie within `radius`
@@ -76,7 +82,7 @@ def misses_near(points: np.ndarray, labels: np.ndarray, ids: Iterable[int], miss
     for object_id in ids:
         own = points[(labels == object_id) & valid]
         if len(own):
-            near = np.linalg.norm(own[None, :, :] - misses[:, None, :], axis=2).min(axis=1) < radius
+            near = _within(own, misses, radius).any(axis=1)
             if near.any():
                 counts[int(object_id)] = int(near.sum())
     return counts
@@ -88,9 +94,7 @@ def near_misses(points: np.ndarray, misses: Sequence[np.ndarray], radius: float)
     near = np.zeros(points.shape[:2], dtype=bool)
     valid = np.isfinite(points).all(axis=-1)
     if len(misses) and valid.any():
-        failed = np.asarray(misses, dtype=float).reshape(-1, 3)
-        own = points[valid]
-        near[valid] = (np.linalg.norm(own[None, :, :] - failed[:, None, :], axis=2) < radius).any(axis=0)
+        near[valid] = _within(points[valid], np.asarray(misses, dtype=float).reshape(-1, 3), radius).any(axis=0)
     return near
 
 
