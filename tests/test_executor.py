@@ -76,6 +76,9 @@ def test_cube_grasp_succeeds_and_ends_in_the_bin(assets: dict[str, ObjectAsset])
     assert result.lifted == (1,) and result.released == (1,) and result.in_bin == (1,)
     assert result.collisions == 0 and not result.table_contact and result.lost == ()
     assert set(result.displacement_m) == {2} and result.disturbance_m < 1e-3
+    # Both fingers pinch it across the jaws, 5 cm apart; the open fingers cleared it on the way down.
+    assert (result.touched_before_close, result.fingers_on_target, result.fingers_pinching) == (False, 2, 2)
+    assert result.closed_gap_m == pytest.approx(0.05, abs=0.002)
     assert result.error is None
     (bx, by), (hx, hy, _) = cell.config.bin_center, cell.config.bin_half_extents
     cube = cell.data.xipos[cell.object_body_ids[0]]
@@ -116,6 +119,18 @@ def test_grasp_in_empty_air_is_missed(assets: dict[str, ObjectAsset]) -> None:
     assert result.outcome == "missed", result
     assert result.lifted == () and result.in_bin == () and result.collisions == 0
     assert result.disturbance_m < 1e-3
+    assert (result.touched_before_close, result.fingers_on_target, result.fingers_pinching) == (False, 0, 0)
+    assert result.closed_gap_m < 1e-3  # closed on nothing
+
+
+@pytest.mark.parametrize(("z", "width", "touched"), [(0.035, 0.03, True), (0.085, 0.05, False)])
+def test_how_the_fingers_missed_is_recorded(assets: dict[str, ObjectAsset], z: float, width: float, touched: bool) -> None:
+    """Opened narrower than the 5 cm cube the fingers come down on its top (they touch it, but
+    press along the approach, not across the jaws); 6 cm above its top they close on nothing."""
+    result = Executor(_cube_cell(assets)).execute(_grasp(0.5, 0.0, z, width), 1)
+    assert result.outcome is Outcome.MISSED, result
+    assert result.touched_before_close is touched and result.fingers_pinching == 0
+    assert result.fingers_on_target == (2 if touched else 0)
 
 
 def test_grasp_at_bare_table_without_target_is_missed(assets: dict[str, ObjectAsset]) -> None:

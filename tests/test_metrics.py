@@ -13,6 +13,7 @@ from ssargsim.bench.metrics import (
     OVERALL,
     cluster_bootstrap_interval,
     markdown_table,
+    missed_grip,
     pile_statistics,
     summarize,
     summarize_by_scenario,
@@ -303,6 +304,29 @@ def test_target_choice_counts_the_highest_lower_and_loaded_targets() -> None:
     assert choice["success_rate_highest_target"] == 1.0
     assert choice["success_rate_lower_target"] == 0.5 and choice["success_rate_loaded_target"] == 0.5
     assert target_choice(records[3:])["highest_target_fraction"] is None
+
+
+def test_missed_grip_sorts_the_misses_by_how_the_fingers_met_the_target() -> None:
+    def grip(index: int, outcome: Outcome, touched: bool, on: int, pinching: int, gap: float) -> AttemptRecord:
+        return attempt("s", 0, index, outcome, touched_before_close=touched, fingers_on_target=on,
+                       fingers_pinching=pinching, closed_gap_m=gap)
+
+    records = [grip(0, Outcome.MISSED, True, 2, 2, 0.04),  # pinched, though it brushed the sides first
+               grip(1, Outcome.MISSED, True, 2, 0, 0.002),  # fingers resting on its top
+               grip(2, Outcome.MISSED, False, 1, 1, 0.0),  # one finger closed on it
+               grip(3, Outcome.MISSED, False, 0, 0, 0.0),
+               grip(4, Outcome.MISSED, False, 0, 0, 0.0),
+               grip(5, Outcome.SUCCESS, False, 2, 2, 0.05),  # not a miss
+               attempt("s", 0, 6, Outcome.MISSED)]  # no grip recorded (a run before the field)
+    assert missed_grip(records) == {"pinched": 1, "came_down_on_it": 1, "grazed": 1, "closed_on_nothing": 2}
+    assert missed_grip(records[5:]) is None
+    assert summarize(records, [round_record("s", 0, 7, records)])["missed_grip"]["closed_on_nothing"] == 2
+    line = records[1].to_json()
+    assert AttemptRecord.from_json(line) == records[1]
+    data = json.loads(line)
+    for name in ("touched_before_close", "fingers_on_target", "fingers_pinching", "closed_gap_m"):
+        del data[name]
+    assert AttemptRecord.from_json(json.dumps(data)).fingers_pinching is None
 
 
 def test_pile_statistics_average_the_rounds_scene_statistics() -> None:

@@ -67,6 +67,16 @@ def height_ranks(capture: Capture, remaining: Iterable[int], stride: int = 2) ->
     return {object_id: rank for rank, object_id in enumerate(order)}
 
 
+_GRIP_FIELDS = ("touched_before_close", "fingers_on_target", "fingers_pinching", "closed_gap_m")
+
+
+def _grip(result: ExecutionResult | None) -> dict[str, object]:
+    """The record's grip fields from an executed attempt whose fingers closed (None: unmeasured)."""
+    if result is None:
+        return dict.fromkeys(_GRIP_FIELDS)
+    return {name: getattr(result, name) for name in _GRIP_FIELDS}
+
+
 class ClearingEpisode:
     """Round `round_index` of a scenario (objects in metres, the base frame), built and settled.
 
@@ -196,6 +206,7 @@ class ClearingEpisode:
             collisions=result.collisions if executed else 0,
             collided=tuple(result.collided) if executed else (),
             table_contact=bool(result.table_contact) if executed else False,
+            **_grip(result if executed and outcome is not Outcome.PHYSICS_ERROR else None),
             displacement_m=displacement, disturbance_m=disturbance, remaining=len(self.remaining),
             settled=settled, settle_time_s=settle_time, sim_time_s=result.sim_time_s if executed else 0.0,
             ik_time_s=ik_time, execution_time_s=execution_time, **measured,

@@ -28,6 +28,16 @@ Collision, disturbance and execution-time means are over executed attempts; plan
 all attempts. The response time (median, p95) and each stage's share of it are over the attempts
 whose planner reported stage times (`AttemptRecord.response_timing_s`). With nothing to divide
 by, rates and means are None.
+
+How the fingers met the target in the `missed` attempts (`missed_grip`, from the grip the
+executor records when the close ends; None for runs that did not record it):
+    pinched            both fingers pressed on the target across the jaws, and it was not lifted
+                       (it slid out);
+    came_down_on_it    not pinched, and the robot touched it on the way down or before closing
+                       (fingers landing on it, or pushing it away);
+    grazed             not pinched, untouched until the close, which ended with a finger on it
+                       (an off-centre close, or tips closing on its top edge);
+    closed_on_nothing  the robot never touched it: the fingers closed beside it or above it.
 """
 
 from __future__ import annotations
@@ -147,6 +157,7 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "collision_attempt_fraction": _mean([float(a.collisions > 0) for a in executed]),
         "mean_disturbance_m": _mean(disturbances),
         **target_choice(executed),
+        "missed_grip": missed_grip(executed),
         **pile_statistics(rounds),
         "mean_planning_time_s": _mean(planning),
         "median_planning_time_s": float(np.median(planning)) if planning else None,
@@ -160,6 +171,30 @@ def summarize(attempts: Sequence[AttemptRecord], rounds: Sequence[RoundRecord]) 
         "response_stage_share": {stage: _ratio(sum(a.response_timing_s.get(stage, 0.0) for a in timed), sum(response))
                                  for stage in sorted({k for a in timed for k in a.response_timing_s} - {"response"})},
     }
+
+
+MISSED_GRIP_KINDS = ("pinched", "came_down_on_it", "grazed", "closed_on_nothing")
+"""The kinds of `missed_grip` (module docstring), in their order of precedence."""
+
+
+def missed_grip(executed: Sequence[AttemptRecord]) -> dict[str, int] | None:
+    """Counts of the `missed` attempts by how the fingers met the target (MISSED_GRIP_KINDS),
+    over those whose grip was recorded; None when none was."""
+    recorded = [a for a in executed if a.outcome is Outcome.MISSED and a.fingers_pinching is not None]
+    if not recorded:
+        return None
+    counts = dict.fromkeys(MISSED_GRIP_KINDS, 0)
+    for record in recorded:
+        counts[_missed_grip_kind(record)] += 1
+    return counts
+
+
+def _missed_grip_kind(record: AttemptRecord) -> str:
+    if record.fingers_pinching >= 2:
+        return "pinched"
+    if record.touched_before_close:
+        return "came_down_on_it"
+    return "grazed" if record.fingers_on_target else "closed_on_nothing"
 
 
 def target_choice(executed: Sequence[AttemptRecord]) -> dict[str, float | int | None]:

@@ -78,6 +78,16 @@ class AttemptRecord:
     when nothing was executed, the grasp met no object, or the target was hidden."""
     target_load: tuple[int, ...] = ()
     """Ground truth, recorded only: the remaining objects resting on the target at the capture."""
+    touched_before_close: bool | None = None
+    """The executor's record of the grip (`ExecutionResult`): the robot touched the target before
+    the fingers closed. None when the fingers never closed (nothing executed, a physics error) and
+    in runs written before the grip was recorded."""
+    fingers_on_target: int | None = None
+    """Fingers (0, 1, 2) touching the target when the close ended; None as above."""
+    fingers_pinching: int | None = None
+    """Of those, the ones pressing on it across the jaws (2: a pinch); None as above."""
+    closed_gap_m: float | None = None
+    """The pads' gap when the close ended (m); None as above."""
     capture_time_s: float = field(default=0.0, compare=False)
     """Wall time of the sensor's part of the capture: the RGB-D render and Eq. 1 over its frames
     (the ground-truth segmentation the harness renders beside it is not counted)."""

@@ -48,13 +48,15 @@ from ssargsim.geometry import axis_angle_to_matrix, rotation_angle, rotation_bet
 from ssargsim.grasp import Grasp
 from ssargsim.outcomes import Outcome
 from ssargsim.sim.cell import Cell
-from ssargsim.sim.gripper import FINGER_DRIVER_JOINT, calibrate_gripper
+from ssargsim.sim.gripper import FINGER_DRIVER_JOINT, PAD_GEOMS, calibrate_gripper, finger_sides, pad_gap
 from ssargsim.sim.portable import GRASP_ANGLE_STEP_RAD, GRASP_POSITION_STEP_M, snap
 from ssargsim.sim.robot import GRIPPER_CLOSED_CTRL, GRIPPER_MAX_WIDTH, GRIPPER_OPEN_CTRL
 
 FrameCallback = Callable[..., None]
 """Called as callback(data) for video frames and callback(data, phase) at key phases."""
 
+_PINCH_COSINE = math.cos(math.radians(45.0))
+"""A finger's contact pinches when its normal is within 45 degrees of the closing axis."""
 _FLIP_Z = axis_angle_to_matrix(np.array([0.0, 0.0, math.pi]))
 """A parallel gripper turned by pi about its approach axis makes the same grasp."""
 _INSTABILITY_WARNINGS = (
@@ -106,6 +108,18 @@ class ExecutionResult:
     """Wall time of the IK planning of every segment (s, part of execution_time_s)."""
     physics_time_s: float = field(default=0.0, compare=False)
     """Wall time of the physics stepping (s, part of execution_time_s)."""
+    touched_before_close: bool = False
+    """A robot geom touched the target before the fingers began to close (on the way down or
+    while settling there: fingers landing on it, or brushing its sides)."""
+    fingers_on_target: int = 0
+    """How many fingers (0, 1 or 2; any link of the finger, pad or not) touched the target when
+    the close ended: 0 after a close beside it or on nothing."""
+    fingers_pinching: int = 0
+    """Of those, how many pressed on it across the jaws (a contact normal within 45 degrees of the
+    closing axis): 2 is a pinch; fingers resting on its top press along the approach instead."""
+    closed_gap_m: float | None = None
+    """The gap between the pads' inner faces when the close ended (m): about the target's width
+    across the pads after a pinch, 0 after closing on nothing; None if the fingers never closed."""
     error: str | None = None
     """Why, for `physics_error` (the divergence), `unreachable` (the segment, its end pose and the
     IK residual) and `transport_failed` (the segment and the TCP's distance from its end pose;
@@ -159,6 +173,8 @@ class _AttemptState:
     watch_objects: bool = True
     collided: set[int] = field(default_factory=set)
     table_contact: bool = False
+    target_touched: bool = False
+    """A robot geom has touched the target while objects were watched (until the close ended)."""
     transport_error: str | None = None
     """Why the arm did not follow the lift or the carry (the first segment it fell behind)."""
 
@@ -187,6 +203,8 @@ class Executor:
         code[cell.table_geom_id] = -2
         self._geom_code = code
         self._is_robot = code == -1
+        self._finger_side = finger_sides(m)
+        self._pads = (m.geom(PAD_GEOMS[0]).id, m.geom(PAD_GEOMS[1]).id)
         self._bodies = cell.object_body_ids.astype(int)  # an empty cell gives a float array
         self._linvel_dofs = cell.object_dof_adr[:, None] + np.arange(3)[None, :]
         self._robot_qpos = m.jnt_qposadr[np.flatnonzero(np.isin(m.jnt_bodyid, cell.robot_body_ids))]
@@ -316,7 +334,9 @@ class Executor:
         self._follow(plan.to_pregrasp, plan.open_ctrl)
         self._follow(plan.approach, plan.open_ctrl)
         self._hold(plan.approach.final, plan.open_ctrl, cfg.settle_time)
+        grip: dict = {"touched_before_close": state.target_touched}
         self._close(plan.approach.final)
+        grip.update(self._grip())
         self._emit_phase("grasp")
         state.watch_objects = False
 
@@ -335,7 +355,7 @@ class Executor:
         else:
             self._follow(plan.home_after_lift, GRIPPER_OPEN_CTRL)
         self._emit_frame()
-        return self._evaluate(start, max_rise, released)
+        return {**self._evaluate(start, max_rise, released), **grip}
 
     def _follow(
         self, traj: JointTrajectory, gripper_ctrl: float, start: np.ndarray | None = None,
@@ -379,6 +399,23 @@ class Executor:
             if stalled >= cfg.stall_ticks:
                 return
 
+    def _grip(self) -> dict:
+        """How the fingers hold the target now (after the close): `fingers_on_target`,
+        `fingers_pinching`, `closed_gap_m`."""
+        d, target, tcp = self.cell.data, self._state.target, self.cell.tcp_site_id
+        touching: set[int] = set()
+        pinching: set[int] = set()
+        if target is not None and d.ncon:
+            geom = d.contact.geom
+            across = np.abs(d.contact.frame[:, :3] @ d.site_xmat[tcp].reshape(3, 3)[:, 0]) > _PINCH_COSINE
+            for mine, theirs in ((0, 1), (1, 0)):
+                side = self._finger_side[geom[:, mine]]
+                on_target = (self._geom_code[geom[:, theirs]] == target) & (side > 0)
+                touching.update(int(k) for k in side[on_target])
+                pinching.update(int(k) for k in side[on_target & across])
+        return {"fingers_on_target": len(touching), "fingers_pinching": len(pinching),
+                "closed_gap_m": pad_gap(self.cell.model, d, self._pads, tcp)}
+
     def _tick(self, q_target: np.ndarray, qd_target: np.ndarray, gripper_ctrl: float) -> None:
         """One control period: the arm targets ramp from the previous targets to q_target."""
         m, d, state = self.cell.model, self.cell.data, self._state
@@ -419,6 +456,7 @@ class Executor:
             state.table_contact = True
         if state.watch_objects:  # with no target (None) every object touched counts
             state.collided.update(int(k) for k in other[other > 0] if k != state.target)
+            state.target_touched |= state.target is not None and bool((other == state.target).any())
 
     def _check_physics(self) -> None:
         """Raises PhysicsError on MuJoCo instability warnings, non-finite state or runaway speed."""

@@ -16,6 +16,28 @@ from ssargsim.sim.robot import (
 
 FINGER_DRIVER_JOINT = GRIPPER_PREFIX + "right_driver_joint"
 PAD_GEOMS = (GRIPPER_PREFIX + "right_pad1", GRIPPER_PREFIX + "left_pad1")
+_FINGER_SIDES = (GRIPPER_PREFIX + "right_", GRIPPER_PREFIX + "left_")
+
+
+def finger_sides(model: mujoco.MjModel) -> np.ndarray:
+    """(ngeom,) int8: 1 for the colliding geoms of the right finger's links, 2 for the left's,
+    0 for every other geom."""
+    side = np.zeros(model.ngeom, dtype=np.int8)
+    for g in robot_collision_geoms(model)[1]:
+        name = model.body(int(model.geom_bodyid[g])).name
+        for index, prefix in enumerate(_FINGER_SIDES, start=1):
+            if name.startswith(prefix):
+                side[g] = index
+    return side
+
+
+def pad_gap(model: mujoco.MjModel, data: mujoco.MjData, pads: tuple[int, int], tcp: int) -> float:
+    """Distance (m) between the inner faces of the two pad geoms `pads` along the TCP site
+    `tcp`'s closing axis (x), in the current state of `data`; 0 when they meet."""
+    closing = data.site_xmat[tcp].reshape(3, 3)[:, 0]
+    x = [closing @ (data.geom_xpos[g] - data.site_xpos[tcp]) for g in pads]
+    half = [np.abs(closing @ data.geom_xmat[g].reshape(3, 3)) @ model.geom_size[g] for g in pads]
+    return float(max(0.0, abs(x[0] - x[1]) - half[0] - half[1]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,7 +88,7 @@ def calibrate_gripper(cell_config: CellConfig, levels: int = 18) -> GripperCalib
     qpos_adr = model.jnt_qposadr[gripper_joints]
     actuator = model.actuator(GRIPPER_ACTUATOR).id
     tcp = model.site(TCP_SITE).id
-    pads = [model.geom(name).id for name in PAD_GEOMS]
+    pads = (model.geom(PAD_GEOMS[0]).id, model.geom(PAD_GEOMS[1]).id)
     _, fingers = robot_collision_geoms(model)
     table = model.geom(TABLE_GEOM).id  # the plane z = 0 in the kinematic model
     fromto = np.zeros(6)
@@ -79,10 +101,7 @@ def calibrate_gripper(cell_config: CellConfig, levels: int = 18) -> GripperCalib
             mujoco.mj_step(model, data)
             if step > 50 and abs(data.qvel[driver_dof]) < 2e-3:
                 break
-        closing = data.site_xmat[tcp].reshape(3, 3)[:, 0]
-        x = [closing @ (data.geom_xpos[g] - data.site_xpos[tcp]) for g in pads]
-        half = [np.abs(closing @ data.geom_xmat[g].reshape(3, 3)) @ model.geom_size[g] for g in pads]
-        gaps.append(max(0.0, abs(x[0] - x[1]) - half[0] - half[1]))
+        gaps.append(pad_gap(model, data, pads, tcp))
         clearance = min(mujoco.mj_geomDistance(model, data, g, table, 1.0, fromto) for g in fingers)
         depths.append(data.site_xpos[tcp][2] - clearance)
         joint_qpos.append(data.qpos[qpos_adr].copy())
