@@ -75,6 +75,39 @@ def test_with_a_contact_slack_the_tips_clear_the_table_only_down_to_the_contact_
         PoseConfig(contact_slack=-0.01)
 
 
+def test_a_tilt_floor_slack_tilts_a_low_grasp_back_until_the_table_costs_no_more_than_the_slack():
+    # Tips 20 mm beyond the TCP at every gap, opened to the width: on a 20-degree slope 10 mm above
+    # the table (closing along the slope), the floor backs a tilt t off by
+    # (0.002 - 0.010) / cos t + 0.045 + tan t * width / 2 along the approach, 37 mm top-down.
+    fingers = Fingers(lambda gap: 0.02)
+    slope = _plane(0.01, 20.0)
+    paper = grasp_pose([100.0, 80.0], 0.0, 40.0, slope, K, T_BASE_CAMERA, fingers=fingers)
+    width = paper.width
+
+    def backoff(tilt: float) -> float:
+        return -0.008 / math.cos(tilt) + 0.045 + math.tan(tilt) * width / 2
+
+    assert backoff(0.0) == pytest.approx(0.037)
+    assert backoff(math.radians(20.0)) - backoff(0.0) == pytest.approx(0.0066, abs=2e-4)
+    roomy = grasp_pose([100.0, 80.0], 0.0, 40.0, slope, K, T_BASE_CAMERA, PoseConfig(tilt_floor_slack=0.01),
+                       fingers=fingers)
+    np.testing.assert_allclose(roomy.position, paper.position, atol=1e-12)  # 6.6 mm is within 10 mm
+    tight = grasp_pose([100.0, 80.0], 0.0, 40.0, slope, K, T_BASE_CAMERA, PoseConfig(tilt_floor_slack=0.002),
+                       fingers=fingers)
+    tilt = math.acos(-tight.approach[2])
+    wanted = math.radians(20.0) * 0.5  # solve backoff(t) = 0.039 by bisection, as the pose does
+    for step in range(2, 40):
+        wanted += math.radians(20.0) / 2 ** step * (1 if backoff(wanted) < 0.039 else -1)
+    assert tilt <= wanted + 1e-9 and math.degrees(wanted - tilt) < 20.0 / 256 + 1e-6
+    # The tips still clear the table: the TCP is the tilted one, backed off by backoff(tilt).
+    assert tight.position[2] == pytest.approx(0.01 - 0.025 * math.cos(tilt) + math.cos(tilt) * backoff(tilt))
+    flat = PoseConfig(tilt_floor_slack=0.0)
+    top = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, flat, fingers=fingers)
+    np.testing.assert_allclose(top.approach, [0.0, 0.0, -1.0], atol=1e-12)  # nothing to tilt back
+    with pytest.raises(ConfigError, match="tilt_floor_slack"):
+        PoseConfig(tilt_floor_slack=-0.001)
+
+
 def _box_on_a_slab() -> tuple[np.ndarray, np.ndarray]:
     """A 41 x 41 px box, top at 90 mm, on a slab whose top is at 50 mm, and the box's mask."""
     depth = _plane(0.05)

@@ -185,11 +185,12 @@ def missed_grip(executed: Sequence[AttemptRecord]) -> dict[str, int] | None:
         return None
     counts = dict.fromkeys(MISSED_GRIP_KINDS, 0)
     for record in recorded:
-        counts[_missed_grip_kind(record)] += 1
+        counts[missed_grip_kind(record)] += 1
     return counts
 
 
-def _missed_grip_kind(record: AttemptRecord) -> str:
+def missed_grip_kind(record: AttemptRecord) -> str:
+    """The MISSED_GRIP_KINDS entry of a `missed` attempt whose grip was recorded."""
     if record.fingers_pinching >= 2:
         return "pinched"
     if record.touched_before_close:

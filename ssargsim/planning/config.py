@@ -100,6 +100,12 @@ class PoseConfig:
     table_height: float | None = 0.0
     """The table top's z in the base frame (m; the cell's is 0); None: no table is known (a frame
     planned in the camera's frame), the fingertips are not kept off one."""
+    tilt_floor_slack: float | None = None
+    """None: the normal's tilt is kept whatever the table costs (as the paper). A value (m; a
+    variant, not the paper's): a tilted approach whose fingertips the table backs off more than
+    this further than a top-down one at the same point is tilted back towards straight down
+    until it is not (a tilt turns the fingers' lateral offset into height, and the backed-off
+    grasp then closes above a low target)."""
     support_clearance: float | None = None
     """With the target's mask (a variant, not the paper's): the fingertips also stay this far (m)
     above the highest surface outside the mask under the fingers' paths, the two strips one pad
@@ -129,8 +135,10 @@ class PoseConfig:
                 raise ConfigError(f"PoseConfig.{name} = {value!r}; it must be an integer >= 0 px")
         if not 0.0 <= self.min_width <= GRIPPER_MAX_WIDTH:
             raise ConfigError(f"PoseConfig.min_width = {self.min_width!r}; it must be in [0, {GRIPPER_MAX_WIDTH}] m")
-        if self.contact_slack is not None and not (isinstance(self.contact_slack, (int, float)) and self.contact_slack >= 0.0):
-            raise ConfigError(f"PoseConfig.contact_slack = {self.contact_slack!r}; give metres >= 0 or None")
+        for name in ("contact_slack", "tilt_floor_slack"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0.0):
+                raise ConfigError(f"PoseConfig.{name} = {value!r}; give metres >= 0 or None")
         if not self.normal_radius > 0.0 or self.grasp_depth < 0.0 or self.table_clearance < 0.0:
             raise ConfigError(f"PoseConfig: normal_radius > 0 and grasp_depth, table_clearance >= 0 m; got {self}")
         if self.support_clearance is not None and not (

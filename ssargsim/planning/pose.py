@@ -21,6 +21,8 @@ sweep that must clear the table ends where the fingers meet the target, the pred
 the slack: a thin object is then pinched near its base instead of at its top edge. With
 `support_clearance` (a variant) the tips also clear whatever the depth shows outside the target's
 mask under the fingers' paths (`support_top`): the object the target rests on, or a neighbour.
+With `tilt_floor_slack` (a variant) the normal's tilt is reduced towards straight down until the
+table backs the TCP off no more than that beyond what it backs off a top-down grasp there.
 """
 
 from __future__ import annotations
@@ -134,9 +136,7 @@ def grasp_pose(
     points = depth_to_points(patch, _shifted(K, left, top), T_base_camera).reshape(-1, 3)
     points = points[np.isfinite(points).all(axis=1)]
     approach = approach_direction(points, centre, camera, config)
-    rotation = gripper_rotation(approach, end_a - end_b)
     width = float(np.clip(np.linalg.norm(end_a - end_b), config.min_width, GRIPPER_MAX_WIDTH))
-    tcp = centre + approach * config.grasp_depth
     contact = 0.0 if config.contact_slack is None else max(width - config.contact_slack, 0.0)
     floors = [] if config.table_height is None else [config.table_height + config.table_clearance]
     if config.support_clearance is not None and target_mask is not None:
@@ -147,14 +147,53 @@ def grasp_pose(
                               candidates=support_mask)
         if support is not None:
             floors.append(support + config.support_clearance)
-    if floors:
+    floor = max(floors) if floors else None
+
+    def placed(approach: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The rotation, the TCP and how far (m) it was backed off along `approach` from
+        `grasp_depth` so that the tips clear the floor (the table, and the support)."""
+        rotation = gripper_rotation(approach, end_a - end_b)
+        tcp = centre + approach * config.grasp_depth
+        if floor is None:
+            return rotation, tcp, 0.0
         lowest = tcp[2] if fingers is None else fingers.lowest_tip(tcp, rotation, width, contact)
-        floor = max(floors)
-        if lowest < floor:  # back off along the approach until the tips clear the table (and support)
-            tcp = tcp - approach * (floor - lowest) / max(1e-3, -approach[2])
+        backoff = max(0.0, floor - lowest) / max(1e-3, -approach[2])
+        return rotation, tcp - approach * backoff, backoff  # the tips clear the table (and support)
+
+    rotation, tcp, backoff = placed(approach)
+    if config.tilt_floor_slack is not None and floor is not None:
+        rotation, tcp = _tilt_within_floor(approach, backoff, placed, config.tilt_floor_slack)
     return Grasp.from_pose(tcp, rotation, width, quality=float(quality), target=target,  # Eq. 15
                            info={"surface_point": [float(c) for c in centre], "centre_uv": [float(c) for c in centre_uv],
                                  "angle_image": float(angle)})
+
+
+def _tilt_within_floor(
+    approach: np.ndarray, backoff: float,
+    placed: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, float]], slack: float, steps: int = 8,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The rotation and TCP of the approach tilted towards straight down just enough that the floor
+    backs the TCP off at most `slack` (m) further than it backs off a top-down grasp (the most
+    tilted such approach, to 1/2^steps of the tilt): a tilt turns the fingers' lateral offset into
+    height, and the floor then lifts the whole grasp above a low target."""
+    rotation, tcp, _ = placed(approach)
+    tilt = float(np.arccos(np.clip(approach @ _DOWN, -1.0, 1.0)))
+    if tilt < 1e-6:
+        return rotation, tcp
+    down_rotation, down_tcp, down_backoff = placed(_DOWN.copy())
+    if backoff <= down_backoff + slack:
+        return rotation, tcp
+    axis = np.cross(_DOWN, approach)
+    axis /= np.linalg.norm(axis)
+    best, low, high = (down_rotation, down_tcp), 0.0, 1.0
+    for _ in range(steps):  # bisection on the fraction of the tilt kept
+        middle = 0.5 * (low + high)
+        rotation, tcp, backoff = placed(axis_angle_to_matrix(axis * middle * tilt) @ _DOWN)
+        if backoff <= down_backoff + slack:
+            best, low = (rotation, tcp), middle
+        else:
+            high = middle
+    return best
 
 
 def support_top(depth: np.ndarray, K: np.ndarray, T_base_camera: np.ndarray, centre_uv: np.ndarray, angle: float,

@@ -16,6 +16,9 @@
                            validation objects; a variant, not the paper's)
   ss-argnet-contact        the fingertips kept off the table only down to where they meet the target
                            (`PoseConfig.contact_slack` = 1 cm, as in `ss-argnet-plus`; a variant)
+  ss-argnet-tilt-floor     the normal's tilt reduced until the table backs the fingertips off at most
+                           5 mm more than a top-down grasp there (`PoseConfig.tilt_floor_slack`; a
+                           variant: a tilted grasp near the table otherwise closes above low targets)
   ss-argnet-retry          on a target already failed on, the grasp sought 3 cm or more from the
                            failed grasps (`CascadeConfig.retry_radius`; a variant, not the paper's)
   ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
@@ -197,6 +200,11 @@ CONTACT_SLACK = 0.01
 """m: the fingertips clear the table down to the predicted width less this (set before measuring)."""
 ContactPlanner = register_planner("ss-argnet-contact")(
     _ss_argnet(CascadeConfig(pose=PoseConfig(contact_slack=CONTACT_SLACK))))
+TILT_FLOOR_SLACK = 0.005
+"""m: the depth along the approach a tilt may cost at the table beyond a top-down grasp's (a fifth
+of the 25 mm grasp depth; set before any run, not tuned)."""
+TiltFloorPlanner = register_planner("ss-argnet-tilt-floor")(
+    _ss_argnet(CascadeConfig(pose=PoseConfig(tilt_floor_slack=TILT_FLOOR_SLACK))))
 RETRY_RADIUS = 0.03
 """m: wider than the 2F-85's 22 mm pads, so a retry's pads do not land where the failed ones did
 (set before any run, not tuned)."""
