@@ -377,3 +377,23 @@ def test_a_retry_seeks_a_new_grasp_of_the_target_only_when_asked() -> None:
                        best)  # no pixel left far from a miss: the best peak again
     with pytest.raises(ConfigError, match="retry_radius"):
         CascadeConfig(retry_radius=0.0)
+
+
+def test_a_mask_spilling_onto_the_table_keeps_the_grasp_on_the_object_only_when_asked() -> None:
+    depth = np.full((160, 200), 0.5, np.float32)  # the table, z = 0
+    depth[50:120, 60:140] = 0.42  # a box top 80 mm high
+    masks = np.zeros((1, 160, 200), bool)
+    masks[0, 30:120, 60:140] = True  # the mask spills 20 rows onto the table above the box
+    frame = Frame(np.zeros((160, 200, 3), np.uint8), depth, K, T_BASE_CAMERA)
+    network, fingers = GraspNetwork(_TopNet(), ArgNetConfig(), 64, "stereo", 0, 0), Fingers(lambda gap: 0.02)
+    paper = plan_cascade(frame, masks, network, CascadeConfig(), fingers)[0].info
+    assert paper["surface_point"][2] == pytest.approx(0.0, abs=1e-6)  # the peak of the mask's top rows: table
+    above = CascadeConfig(mask_above_table=0.006)
+    on_box = plan_cascade(frame, masks, network, above, fingers)[0].info
+    assert on_box["surface_point"][2] == pytest.approx(0.08, abs=1e-6)
+    assert 50 <= on_box["centre_uv"][1] < 54  # the box's top rows, the best left above the table
+    flat = np.zeros_like(masks)
+    flat[0, 10:30, 60:140] = True  # a mask on the table alone: the whole mask, as without the option
+    assert plan_cascade(frame, flat, network, above, fingers)[0].info["surface_point"][2] == pytest.approx(0.0, abs=1e-6)
+    with pytest.raises(ConfigError, match="mask_above_table"):
+        CascadeConfig(mask_above_table=-0.01)

@@ -236,6 +236,11 @@ class CascadeConfig:
     outside the target's mask (a variant, not the paper's)."""
     fixed_width: bool = False
     """Open the gripper fully instead of to the predicted width (ablation)."""
+    mask_above_table: float | None = None
+    """None: the grasp's centre may be any pixel of the target's mask (as the paper). A height (m;
+    a variant): only the mask's pixels whose points stand at least this high above the table
+    (`pose.table_height`) are searched for the peak, the whole mask if none is left, so a mask
+    spilling onto the table does not put the grasp beside the object."""
     pose: PoseConfig = field(default_factory=PoseConfig)
     """`PoseConfig(align_normal=False)` gives the top-down (4-DoF) ablation."""
     normal_on_target: bool = True
@@ -308,10 +313,10 @@ class CascadeConfig:
         if self.give_up_after is not None and (isinstance(self.give_up_after, bool) or not isinstance(self.give_up_after, int)
                                                or self.give_up_after < 1):
             raise ConfigError(f"CascadeConfig.give_up_after = {self.give_up_after!r}; give an integer >= 1 or None")
-        if self.retry_radius is not None and not (
-                isinstance(self.retry_radius, (int, float)) and not isinstance(self.retry_radius, bool)
-                and self.retry_radius > 0.0):
-            raise ConfigError(f"CascadeConfig.retry_radius = {self.retry_radius!r}; give metres > 0 or None")
+        for name in ("retry_radius", "mask_above_table"):
+            value = getattr(self, name)
+            if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0.0):
+                raise ConfigError(f"CascadeConfig.{name} = {value!r}; give metres > 0 or None")
         if not self.miss_radius > 0.0:
             raise ConfigError(f"CascadeConfig.miss_radius = {self.miss_radius!r}; it must be > 0 m")
         if not (isinstance(self.follow_margin, (int, float)) and self.follow_margin >= 0.0):

@@ -109,6 +109,20 @@ def _retry_mask(frame: Frame, mask: np.ndarray, mask_view: np.ndarray, view: Squ
     return kept if kept.any() else mask_view
 
 
+def _above_table(frame: Frame, mask: np.ndarray, mask_view: np.ndarray, view: SquareView,
+                 config: CascadeConfig) -> np.ndarray:
+    """The target's mask in the view for the peak search: with `config.mask_above_table`, only the
+    pixels whose points stand that high above the table (the whole mask if none is left, or if no
+    table is known)."""
+    table = config.pose.table_height
+    if config.mask_above_table is None or table is None:
+        return mask_view
+    heights = depth_to_points(frame.depth, frame.K, frame.T_base_camera, 1, where=mask)[..., 2]
+    with np.errstate(invalid="ignore"):  # NaN outside the mask: not above
+        kept = view.crop(mask & (heights >= table + config.mask_above_table)) & mask_view
+    return kept if kept.any() else mask_view
+
+
 def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
                  fingers: Fingers | None = None, segmentation_s: float = 0.0,
                  misses: Sequence[np.ndarray] = ()) -> list[Grasp]:
@@ -215,8 +229,9 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         timing["separation"] += time.perf_counter() - clock
         clock = time.perf_counter()
         maps = network.maps(single)
-        search = _retry_mask(frame, mask & measured, mask_view, view, misses, config) if failures.get(target) \
-            else mask_view
+        search = _above_table(frame, mask & measured, mask_view, view, config)
+        if failures.get(target):
+            search = _retry_mask(frame, mask & measured, search, view, misses, config)
         peaks = decode_grasps(maps, config.decode, mask=search)
         if not len(peaks) and search is not mask_view:  # no peak away from the misses: the best one again
             peaks = decode_grasps(maps, config.decode, mask=mask_view)

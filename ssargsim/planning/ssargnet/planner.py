@@ -19,6 +19,9 @@
   ss-argnet-tilt-floor     the normal's tilt reduced until the table backs the fingertips off at most
                            5 mm more than a top-down grasp there (`PoseConfig.tilt_floor_slack`; a
                            variant: a tilted grasp near the table otherwise closes above low targets)
+  ss-argnet-above-table    the grasp's centre sought only among the mask's pixels 6 mm or more above
+                           the table (`CascadeConfig.mask_above_table`; a variant: a mask spilling
+                           onto the table otherwise puts grasps beside the object)
   ss-argnet-retry          on a target already failed on, the grasp sought 3 cm or more from the
                            failed grasps (`CascadeConfig.retry_radius`; a variant, not the paper's)
   ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
@@ -205,6 +208,11 @@ TILT_FLOOR_SLACK = 0.005
 of the 25 mm grasp depth; set before any run, not tuned)."""
 TiltFloorPlanner = register_planner("ss-argnet-tilt-floor")(
     _ss_argnet(CascadeConfig(pose=PoseConfig(tilt_floor_slack=TILT_FLOOR_SLACK))))
+MASK_ABOVE_TABLE = UncoveredConfig.min_height
+"""m: the uncovered fallback's height above the table, set there from the bare table's robust depth
+(within 1.8 mm at the 99.9th percentile; not tuned here)."""
+AboveTablePlanner = register_planner("ss-argnet-above-table")(
+    _ss_argnet(CascadeConfig(mask_above_table=MASK_ABOVE_TABLE)))
 RETRY_RADIUS = 0.03
 """m: wider than the 2F-85's 22 mm pads, so a retry's pads do not land where the failed ones did
 (set before any run, not tuned)."""
