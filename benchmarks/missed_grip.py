@@ -4,7 +4,8 @@ closed on nothing (`ssargsim.bench.metrics.missed_grip`, from the grip the execu
 For each run folder (`runs/<planner>` of a bench, or the --out of `ssargsim run`) written since the
 grip was recorded: the misses of each kind, their share, and the median TCP height above the table
 (m, base frame z), predicted width and pads' gap at the end of the close; then the objects missed
-most often, by kind. Writes missed_grip.md and missed_grip.json to --out.
+most often, by kind. Writes missed_grip.md, missed_grip.json and missed_grip.png (how every
+attempt ended, the misses by kind) to --out.
 
     python benchmarks/missed_grip.py --run ss-argnet=benchmarks/results/table3_paper_portable_grip/runs/ss-argnet \
         --out benchmarks/results/table3_paper_portable_grip
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ssargsim.bench.figures import ending_bars
 from ssargsim.bench.metrics import MISSED_GRIP_KINDS, missed_grip_kind
 from ssargsim.bench.records import AttemptRecord
 from ssargsim.outcomes import Outcome
@@ -43,8 +45,12 @@ def grip_split(attempts: list[AttemptRecord], top: int = 8) -> dict:
     for record in misses:
         objects[record.target_name or "(no object)"][missed_grip_kind(record)] += 1
     worst = sorted(objects, key=lambda name: (-sum(objects[name].values()), name))[:top]
+    endings = Counter({"success": 0, "slipped": 0})
+    for record in attempts:
+        missed = record.outcome is Outcome.MISSED and record.fingers_pinching is not None
+        endings["missed: " + missed_grip_kind(record) if missed else record.outcome.value] += 1
     return {"attempts": len(attempts), "misses": len(misses), "kinds": kinds,
-            "objects": {name: dict(objects[name]) for name in worst}}
+            "objects": {name: dict(objects[name]) for name in worst}, "endings": dict(endings)}
 
 
 def markdown(rows: dict[str, dict], sources: dict[str, str]) -> str:
@@ -95,6 +101,9 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "missed_grip.md").write_text(markdown(rows, sources))
     (args.out / "missed_grip.json").write_text(json.dumps({"sources": sources, "runs": rows}, indent=1))
+    order = ["success", "slipped", *("missed: " + kind for kind in MISSED_GRIP_KINDS)]
+    ending_bars({name: {kind: row["endings"].get(kind, 0) for kind in [*order, *sorted(set(row["endings"]) - set(order))]}
+                 for name, row in rows.items()}, args.out / "missed_grip.png", "How the attempts ended")
     print(markdown(rows, sources))
 
 

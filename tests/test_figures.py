@@ -1,9 +1,10 @@
-"""The C_R bar chart: one colour per planner, the legend beside the axes when many planners share it."""
+"""The C_R bar chart (one colour per planner, the legend beside the axes when many planners share
+it) and the stacked bars of how attempts ended."""
 
 import cv2
 import pytest
 
-from ssargsim.bench.figures import LEGEND_INSIDE_MAX, completion_bars
+from ssargsim.bench.figures import LEGEND_INSIDE_MAX, completion_bars, ending_bars
 from ssargsim.errors import InputError
 
 
@@ -25,3 +26,15 @@ def test_many_planners_widen_the_figure_and_put_the_legend_beside_it(tmp_path):
 def test_no_planner_is_an_error(tmp_path):
     with pytest.raises(InputError, match="no planner"):
         completion_bars({}, tmp_path / "none.png", "none")
+
+
+def test_ending_bars_stack_each_run_to_its_shares(tmp_path):
+    endings = {"a": {"success": 1, "missed": 3}, "b": {"success": 2, "missed": 2}}
+    image = cv2.imread(str(ending_bars(endings, tmp_path / "endings.png", "endings")))
+    assert image is not None and image.shape[1] > image.shape[0]
+    # the same shares drawn from other counts give the same picture
+    same = cv2.imread(str(ending_bars({"a": {"success": 10, "missed": 30}, "b": {"success": 5, "missed": 5}},
+                                      tmp_path / "same.png", "endings")))
+    assert (same == image).all()
+    with pytest.raises(InputError, match="no runs"):
+        ending_bars({}, tmp_path / "none.png", "none")

@@ -33,5 +33,6 @@ def test_misses_split_by_kind_with_their_medians_and_objects():
     assert pinched["median_closed_gap_m"] == pytest.approx(0.004)
     assert split["kinds"]["grazed"]["median_width_m"] is None
     assert split["objects"] == {"sponge": {"closed_on_nothing": 2}, "knife": {"pinched": 1}}
+    assert split["endings"] == {"success": 1, "slipped": 0, "missed: closed_on_nothing": 2, "missed: pinched": 1}
     table = script.markdown({"p": split}, {"p": "runs/p"})
     assert "| p | closed_on_nothing | 2 | 66.7 % | 26.0 mm | 70.0 mm | 0.0 mm |" in table

@@ -66,3 +66,38 @@ def completion_bars(results: Mapping[str, Mapping[str, Mapping[str, Any]]], path
     figure.savefig(path)
     pyplot.close(figure)
     return path
+
+
+def ending_bars(endings: Mapping[str, Mapping[str, int]], path: Path, title: str) -> Path:
+    """One horizontal bar per run of how its attempts ended (run -> ending -> count; endings in
+    the order of the first run's keys), each stacked to 100 % with the counts' shares. Returns
+    `path`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    runs = list(endings)
+    if not runs:
+        raise InputError("ending_bars: no runs to draw")
+    kinds = list(dict.fromkeys(k for counts in endings.values() for k in counts))
+    colors = pyplot.get_cmap("tab10").colors
+    figure, axes = pyplot.subplots(figsize=(9.0, max(2.2, 1.0 + 0.45 * len(runs))), dpi=120)
+    left = np.zeros(len(runs))
+    totals = np.array([max(1, sum(endings[r].values())) for r in runs], dtype=float)
+    for k, kind in enumerate(kinds):
+        share = np.array([100.0 * endings[r].get(kind, 0) for r in runs]) / totals
+        axes.barh(np.arange(len(runs)), share, left=left, color=colors[k % len(colors)], label=kind)
+        left += share
+    axes.set_yticks(np.arange(len(runs)), runs, fontsize=8)
+    axes.invert_yaxis()
+    axes.set_xlim(0, 100)
+    axes.set_xlabel("share of attempts [%]")
+    axes.set_title(title, fontsize=9)
+    axes.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    figure.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, bbox_inches="tight")
+    pyplot.close(figure)
+    return path
