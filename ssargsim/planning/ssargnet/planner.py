@@ -22,6 +22,7 @@
   ss-argnet-above-table    the grasp's centre sought only among the mask's pixels 6 mm or more above
                            the table (`CascadeConfig.mask_above_table`; a variant: a mask spilling
                            onto the table otherwise puts grasps beside the object)
+  ss-argnet-placement      the three at once: `ss-argnet-contact`, `-tilt-floor` and `-above-table`
   ss-argnet-retry          on a target already failed on, the grasp sought 3 cm or more from the
                            failed grasps (`CascadeConfig.retry_radius`; a variant, not the paper's)
   ss-argnet-verified       ARG-Net's peaks checked against each target's feasible antipodal grasps
@@ -213,6 +214,8 @@ MASK_ABOVE_TABLE = UncoveredConfig.min_height
 (within 1.8 mm at the 99.9th percentile; not tuned here)."""
 AboveTablePlanner = register_planner("ss-argnet-above-table")(
     _ss_argnet(CascadeConfig(mask_above_table=MASK_ABOVE_TABLE)))
+PlacementPlanner = register_planner("ss-argnet-placement")(_ss_argnet(CascadeConfig(
+    mask_above_table=MASK_ABOVE_TABLE, pose=PoseConfig(contact_slack=CONTACT_SLACK, tilt_floor_slack=TILT_FLOOR_SLACK))))
 RETRY_RADIUS = 0.03
 """m: wider than the 2F-85's 22 mm pads, so a retry's pads do not land where the failed ones did
 (set before any run, not tuned)."""
