@@ -16,8 +16,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections import defaultdict
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from named_runs import add_run_argument, attempt_lines  # noqa: E402
 
 
 def attempt_split(attempts: list[dict]) -> dict:
@@ -57,17 +61,11 @@ def markdown(rows: dict[str, dict], sources: dict[str, str]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--run", action="append", required=True, metavar="NAME=DIR",
-                        help="a run folder holding attempts.jsonl (repeatable)")
+    add_run_argument(parser)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
-    sources = dict(item.split("=", 1) if "=" in item else (Path(item).name, item) for item in args.run)
-    rows = {}
-    for name, folder in sources.items():
-        path = Path(folder) / "attempts.jsonl"
-        if not path.is_file():
-            parser.error(f"{path} does not exist; give a run folder (runs/<planner> of a bench)")
-        rows[name] = attempt_split([json.loads(line) for line in path.read_text().splitlines() if line.strip()])
+    sources, lines = attempt_lines(parser, args.run)
+    rows = {name: attempt_split([json.loads(line) for line in run]) for name, run in lines.items()}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "attempt_split.md").write_text(markdown(rows, sources))
     (args.out / "attempt_split.json").write_text(json.dumps({"sources": sources, "runs": rows}, indent=1))

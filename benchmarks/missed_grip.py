@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
@@ -24,6 +25,9 @@ from ssargsim.bench.figures import ending_bars
 from ssargsim.bench.metrics import MISSED_GRIP_KINDS, missed_grip_kind
 from ssargsim.bench.records import AttemptRecord
 from ssargsim.outcomes import Outcome
+
+sys.path.insert(0, str(Path(__file__).parent))
+from named_runs import add_run_argument, attempt_lines  # noqa: E402
 
 
 def grip_split(attempts: list[AttemptRecord], top: int = 8) -> dict:
@@ -83,21 +87,17 @@ def _mm(value: float | None) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--run", action="append", required=True, metavar="NAME=DIR",
-                        help="a run folder holding attempts.jsonl (repeatable)")
+    add_run_argument(parser)
     parser.add_argument("--top", type=int, default=8, help="objects listed per run")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
-    sources = dict(item.split("=", 1) if "=" in item else (Path(item).name, item) for item in args.run)
+    sources, lines = attempt_lines(parser, args.run)
     rows = {}
-    for name, folder in sources.items():
-        path = Path(folder) / "attempts.jsonl"
-        if not path.is_file():
-            parser.error(f"{path} does not exist; give a run folder (runs/<planner> of a bench)")
-        attempts = [AttemptRecord.from_json(line) for line in path.read_text().splitlines() if line.strip()]
+    for name, run in lines.items():
+        attempts = [AttemptRecord.from_json(line) for line in run]
         rows[name] = grip_split(attempts, args.top)
         if not rows[name]["misses"] and any(a.outcome is Outcome.MISSED for a in attempts):
-            parser.error(f"{path} records no grip; rerun it (the grip is recorded since the executor's grip fields)")
+            parser.error(f"{sources[name]} records no grip; rerun it (the executor records the grip since commit 0d3a509)")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "missed_grip.md").write_text(markdown(rows, sources))
     (args.out / "missed_grip.json").write_text(json.dumps({"sources": sources, "runs": rows}, indent=1))
