@@ -28,6 +28,9 @@ lifted; never `slipped`). `success`: the target, and only it, was lifted, and it
 bin. `slipped`: the target alone was lifted and did not end in the bin. `missed`: nothing was
 lifted, or one non-target object alone (`lifted` then names it); with no target (None: no object
 was under the grasp) every lone lift is `missed`.
+When the close ends, the grip is recorded beside the outcome: whether the robot touched the target
+before the fingers closed, how many fingers touch it and how many press on it across the jaws, and
+the pads' gap (`ExecutionResult.touched_before_close` ... `closed_gap_m`).
 """
 
 from __future__ import annotations
