@@ -162,21 +162,22 @@ def grasp_pose(
 
     rotation, tcp, backoff = placed(approach)
     if config.tilt_floor_slack is not None and floor is not None:
-        rotation, tcp = _tilt_within_floor(approach, backoff, placed, config.tilt_floor_slack)
+        rotation, tcp = _tilt_within_floor(approach, (rotation, tcp, backoff), placed, config.tilt_floor_slack)
     return Grasp.from_pose(tcp, rotation, width, quality=float(quality), target=target,  # Eq. 15
                            info={"surface_point": [float(c) for c in centre], "centre_uv": [float(c) for c in centre_uv],
                                  "angle_image": float(angle)})
 
 
 def _tilt_within_floor(
-    approach: np.ndarray, backoff: float,
+    approach: np.ndarray, as_tilted: tuple[np.ndarray, np.ndarray, float],
     placed: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, float]], slack: float, steps: int = 8,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The rotation and TCP of the approach tilted towards straight down just enough that the floor
     backs the TCP off at most `slack` (m) further than it backs off a top-down grasp (the most
     tilted such approach, to 1/2^steps of the tilt): a tilt turns the fingers' lateral offset into
-    height, and the floor then lifts the whole grasp above a low target."""
-    rotation, tcp, _ = placed(approach)
+    height, and the floor then lifts the whole grasp above a low target. `as_tilted` is
+    `placed(approach)`."""
+    rotation, tcp, backoff = as_tilted
     tilt = float(np.arccos(np.clip(approach @ _DOWN, -1.0, 1.0)))
     if tilt < 1e-6:
         return rotation, tcp

@@ -98,29 +98,27 @@ def distinct_masks(masks: np.ndarray, candidates: np.ndarray, max_overlap: float
     return np.asarray(kept, dtype=np.int64)
 
 
-def _retry_mask(frame: Frame, mask: np.ndarray, mask_view: np.ndarray, view: SquareView,
-                misses: Sequence[np.ndarray], config: CascadeConfig) -> np.ndarray:
-    """The target's mask in the view for the peak search: with `config.retry_radius`, without the
-    pixels whose points lie that near a failed grasp (the whole mask if none is left)."""
-    if config.retry_radius is None:
+def _search_mask(frame: Frame, mask: np.ndarray, mask_view: np.ndarray, view: SquareView,
+                 misses: Sequence[np.ndarray], failed: bool, config: CascadeConfig) -> np.ndarray:
+    """The target's mask in the view for the peak search. With `config.mask_above_table` (and a
+    known table), only the pixels whose points stand that high above the table; then, on a target
+    `failed` on, with `config.retry_radius`, without the pixels whose points lie that near a failed
+    grasp. Each step keeps what it had if it would leave nothing."""
+    table = config.pose.table_height
+    above = config.mask_above_table is not None and table is not None
+    retry = failed and config.retry_radius is not None
+    if not (above or retry):
         return mask_view
     points = depth_to_points(frame.depth, frame.K, frame.T_base_camera, 1, where=mask)
-    kept = view.crop(mask & ~near_misses(points, misses, config.retry_radius)) & mask_view
-    return kept if kept.any() else mask_view
-
-
-def _above_table(frame: Frame, mask: np.ndarray, mask_view: np.ndarray, view: SquareView,
-                 config: CascadeConfig) -> np.ndarray:
-    """The target's mask in the view for the peak search: with `config.mask_above_table`, only the
-    pixels whose points stand that high above the table (the whole mask if none is left, or if no
-    table is known)."""
-    table = config.pose.table_height
-    if config.mask_above_table is None or table is None:
-        return mask_view
-    heights = depth_to_points(frame.depth, frame.K, frame.T_base_camera, 1, where=mask)[..., 2]
-    with np.errstate(invalid="ignore"):  # NaN outside the mask: not above
-        kept = view.crop(mask & (heights >= table + config.mask_above_table)) & mask_view
-    return kept if kept.any() else mask_view
+    search = mask_view
+    if above:
+        with np.errstate(invalid="ignore"):  # NaN outside the mask: not above
+            kept = view.crop(mask & (points[..., 2] >= table + config.mask_above_table)) & search
+        search = kept if kept.any() else search
+    if retry:
+        kept = view.crop(mask & ~near_misses(points, misses, config.retry_radius)) & search
+        search = kept if kept.any() else search
+    return search
 
 
 def plan_cascade(frame: Frame, masks: np.ndarray, network: GraspNetwork, config: CascadeConfig,
@@ -229,9 +227,7 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         timing["separation"] += time.perf_counter() - clock
         clock = time.perf_counter()
         maps = network.maps(single)
-        search = _above_table(frame, mask & measured, mask_view, view, config)
-        if failures.get(target):
-            search = _retry_mask(frame, mask & measured, search, view, misses, config)
+        search = _search_mask(frame, mask & measured, mask_view, view, misses, bool(failures.get(target)), config)
         peaks = decode_grasps(maps, config.decode, mask=search)
         if not len(peaks) and search is not mask_view:  # no peak away from the misses: the best one again
             peaks = decode_grasps(maps, config.decode, mask=mask_view)
