@@ -84,7 +84,7 @@ def network_peaks(network: GraspNetwork, capture: Capture, view: SquareView, mas
         if network.view == "object":
             view = object_view(mask, depth, capture.K, network.object_view_m, network.size)
         single = view.crop(separate_target(mask & (depth > 0), depth))  # Algorithm 1
-    maps = network.maps(single)
+    maps = network.maps(single, view.crop(mask))
     peaks = decode_grasps(maps, decode, mask=view.crop(mask))
 
     def first(found: GraspPeaks) -> Peak:

@@ -207,7 +207,7 @@ def cmd_train_argnet(args: argparse.Namespace) -> int:
     config = TrainConfig(model=args.model, steps=args.steps, max_minutes=args.minutes, seed=args.seed,
                          depth=args.depth, batch_size=args.batch_size, positive_weight=args.positive_weight,
                          validate_every=args.validate_every, threads=args.threads, precision=args.precision,
-                         ema_decay=args.ema_decay)
+                         ema_decay=args.ema_decay, mask_input=args.mask_input)
     entry = train(Path(args.data), Path(args.out), config, progress=not args.quiet,
                   command=" ".join(["ssargsim", *sys.argv[1:]]))
     print(f"{args.out}: step {entry['step']}, validation accuracy {entry.get('val_accuracy', 'n/a')}; "
@@ -523,6 +523,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--ema-decay", type=_fraction, default=train_defaults.ema_decay,
                    help="validate and keep an exponential moving average of the weights with this decay per "
                         "step, in [0, 1) (e.g. 0.998: about 500 steps); 0 = the last weights")
+    q.add_argument("--mask-input", action="store_true",
+                   help="not the paper's input: the target's mask as a second channel beside the single-target "
+                        "depth (Algorithm 1 hides the target's parts deeper than its mean)")
     _precision_argument(q, "bfloat16: each step's forward pass under CPU autocast (mixed precision; faster on "
                            "CPUs with AMX or AVX-512 BF16); validation in float32")
     q.add_argument("--seed", type=_int_at_least(0), default=0)

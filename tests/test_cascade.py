@@ -240,6 +240,25 @@ def test_a_network_trained_on_the_object_view_is_fed_that_view():
     assert first.width == pytest.approx(30 * side / 64 * 0.42 / 500.0, rel=1e-6)
 
 
+class _MaskChannelNet(nn.Module):
+    """Quality 1 where the second (mask) channel marks the target, 0 elsewhere; angle 0; width 30 px."""
+
+    def forward(self, images: torch.Tensor) -> GraspMaps:
+        assert images.shape[1] == 2
+        quality = (images[:, 1:] < 0).float()
+        one = torch.ones_like(quality)
+        return GraspMaps(quality, one, torch.zeros_like(quality), 0.2 * one)
+
+
+def test_a_network_that_takes_the_mask_is_fed_each_targets_mask():
+    frame, masks = _frame()
+    network = GraspNetwork(_MaskChannelNet(), ArgNetConfig(input_channels=2), 64, "stereo", 0, 0)
+    grasps = plan_cascade(frame, masks, network, CascadeConfig())
+    assert [g.info["mask_index"] for g in grasps][:1] == [1]  # the strategy's order, as with depth alone
+    assert len({g.info["mask_index"] for g in grasps}) == 2
+    assert all(g.quality > 0.9 for g in grasps)  # each target's mask reached the network (maps are smoothed)
+
+
 def test_the_planner_remembers_where_its_grasps_failed():
     from ssargsim.planning.observation import Feedback, Observation
     from ssargsim.planning.ssargnet.planner import CascadePlanner

@@ -75,7 +75,7 @@ def write_panel(scenario: Scenario, planner_name: str, library: ObjectLibrary, p
                                     frame.workspace_half_extents, planner.config.uncovered)[best.info["mask_index"] - len(masks)]
                   if best.info.get("uncovered") else masks[best.info["mask_index"]])
         single = view.crop(separate_target(target & (frame.depth > 0), frame.depth))  # Algorithm 1
-        quality = planner.network.maps(single).quality[0, 0].numpy()
+        quality = planner.network.maps(single, view.crop(target)).quality[0, 0].numpy()
         tiles += [colour_map(single, cv2.COLORMAP_BONE), colour_map(quality, cv2.COLORMAP_VIRIDIS),
                   view.crop(draw_grasps(capture.rgb, grasps))]
         titles += ["single-target depth (Alg. 1)", "quality map", f"grasps (best q={best.quality:.2f})"]

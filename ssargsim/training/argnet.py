@@ -1,7 +1,8 @@
 """Training and evaluation of the grasp networks (ARG-Net, Baseline, GR-ConvNet) on Jacquard-format
 data: `ssargsim train argnet` and the accuracy behind `ssargsim eval argnet`.
 
-Inputs are single-target depth maps made by `ssargsim.perception.grasping.inputs.network_input`.
+Inputs are single-target depth maps (and, with `TrainConfig.mask_input`, the target masks) made by
+`ssargsim.perception.grasping.inputs.network_inputs`.
 Targets are the rectangles drawn as maps (`ssargsim.perception.grasping.targets`); the loss is
 Eq. 8. Training is seeded; a checkpoint (`last.pt`: model, optimiser, step, random states) is
 written atomically every `checkpoint_every` steps, so a kill loses at most that many steps and
@@ -43,7 +44,7 @@ from ssargsim.perception.weights_file import save_atomic
 from ssargsim.training.run_folder import record_data_and_command
 from ssargsim.perception.grasping.config import DecodeConfig, LossConfig
 from ssargsim.perception.grasping.decoding import decode_grasps
-from ssargsim.perception.grasping.inputs import network_input
+from ssargsim.perception.grasping.inputs import network_inputs
 from ssargsim.perception.grasping.losses import grasp_loss
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.metrics import correct_predictions, jacquard_accuracy
@@ -63,26 +64,30 @@ def resized_grasps(grasps: GraspRectangles, shape: tuple[int, int], size: int) -
 
 
 def _symmetry(image: np.ndarray, grasps: GraspRectangles, k: int) -> tuple[np.ndarray, GraspRectangles]:
-    """Symmetry k (0..7) of the square: bit 0 flips x, bit 1 flips y, bit 2 transposes."""
-    n = image.shape[0] - 1
+    """Symmetry k (0..7) of the square, on an image (..., S, S): bit 0 flips x, bit 1 flips y,
+    bit 2 transposes."""
+    n = image.shape[-1] - 1
     centers, angles = grasps.centers.copy(), grasps.angles.copy()
     if k & 1:
-        image, centers[:, 0], angles = image[:, ::-1], n - centers[:, 0], -angles
+        image, centers[:, 0], angles = image[..., ::-1], n - centers[:, 0], -angles
     if k & 2:
-        image, centers[:, 1], angles = image[::-1, :], n - centers[:, 1], -angles
+        image, centers[:, 1], angles = image[..., ::-1, :], n - centers[:, 1], -angles
     if k & 4:
-        image, centers, angles = image.T, centers[:, ::-1], np.pi / 2 - angles
+        image, centers, angles = np.swapaxes(image, -1, -2), centers[:, ::-1], np.pi / 2 - angles
     return np.ascontiguousarray(image), GraspRectangles(centers, angles, grasps.openings, grasps.jaw_sizes)
 
 
 class JacquardImages(torch.utils.data.Dataset):
-    """Network inputs (1, S, S) and target maps (4, S, S) of the samples under a folder."""
+    """Network inputs (C, S, S) and target maps (4, S, S) of the samples under a folder: C = 1, the
+    depth, or C = 2 with `mask_input`, the depth and the sample's object mask."""
 
-    def __init__(self, root: Path, size: int, depth: str, augment: bool, width_scale: float, seed: int) -> None:
+    def __init__(self, root: Path, size: int, depth: str, augment: bool, width_scale: float, seed: int,
+                 mask_input: bool = False) -> None:
         self.prefixes = list_jacquard_samples(root)
         if not self.prefixes:
             raise MissingDataError(f"no Jacquard samples under {root}; make some with `ssargsim data grasps`")
         self.size, self.depth, self.augment, self.width_scale = size, depth, augment, width_scale
+        self.mask_input = mask_input
         self.rng = np.random.default_rng(seed)
 
     def __len__(self) -> int:
@@ -90,15 +95,17 @@ class JacquardImages(torch.utils.data.Dataset):
 
     def load(self, index: int) -> tuple[np.ndarray, GraspRectangles, GraspSample]:
         sample = load_jacquard_sample(self.prefixes[index], depth=self.depth)
-        image, _ = network_input(sample.depth, self.size)
+        if self.mask_input and sample.mask is None:
+            raise MissingDataError(f"{self.prefixes[index]}: no *_mask.png, and the network takes the mask")
+        image = network_inputs(sample.depth, self.size, sample.mask if self.mask_input else None)
         return image, resized_grasps(sample.grasps, sample.depth.shape, self.size), sample
 
     def __getitem__(self, index: int) -> tuple[torch.Tensor, torch.Tensor]:
         image, grasps, _ = self.load(index)
         if self.augment:
             image, grasps = _symmetry(image, grasps, int(self.rng.integers(8)))
-        maps = rectangle_maps(grasps, image.shape, self.width_scale)
-        return torch.from_numpy(image)[None], torch.from_numpy(maps)
+        maps = rectangle_maps(grasps, image.shape[1:], self.width_scale)
+        return torch.from_numpy(image), torch.from_numpy(maps)
 
 
 def predict(model: nn.Module, images: torch.Tensor) -> GraspMaps:
@@ -115,7 +122,7 @@ def evaluate(model: nn.Module, dataset: JacquardImages, decode: DecodeConfig = D
         image, grasps, _ = dataset.load(index)
         if len(grasps) == 0:
             continue  # Jacquard's metric needs at least one labelled grasp
-        peaks = decode_grasps(predict(model, torch.from_numpy(image)[None, None]), decode)
+        peaks = decode_grasps(predict(model, torch.from_numpy(image)[None]), decode)
         predictions.append(peaks.rectangles())
         truths.append(grasps)
     if not truths:
@@ -145,9 +152,11 @@ def train(data: Path, out: Path, config: TrainConfig = TrainConfig(), progress: 
     data, out = Path(data), Path(out)
     torch.set_num_threads(config.threads)
     decode = DecodeConfig()
-    train_set = JacquardImages(data / "train", config.size, config.depth, config.augment, decode.width_scale, config.seed)
-    val_set = JacquardImages(data / "val", config.size, config.depth, False, decode.width_scale, config.seed)
-    bn_set = JacquardImages(data / "train", config.size, config.depth, False, decode.width_scale, config.seed)
+    images = dict(size=config.size, depth=config.depth, width_scale=decode.width_scale, seed=config.seed,
+                  mask_input=config.mask_input)
+    train_set = JacquardImages(data / "train", augment=config.augment, **images)
+    val_set = JacquardImages(data / "val", augment=False, **images)
+    bn_set = JacquardImages(data / "train", augment=False, **images)
     out.mkdir(parents=True, exist_ok=True)
     config_path = out / "config.json"
     if config_path.exists():

@@ -43,6 +43,9 @@ class TrainConfig:
     """`float32`, or `bfloat16`: the forward pass of each step under CPU autocast (mixed precision:
     float32 weights, optimiser and loss; 2-3 times faster on a CPU with AMX or AVX-512 BF16).
     Validation runs in float32."""
+    mask_input: bool = False
+    """False: the paper's input, the single-target depth map alone. True: the target's mask as a
+    second channel (`ssargsim.perception.grasping.inputs`; not the paper's)."""
     ema_decay: float = 0.0
     """0: the network is the last weights of the run. In (0, 1): it is an exponential moving average
     of the weights over the steps (w_avg <- decay * w_avg + (1 - decay) * w after every step, about
@@ -69,9 +72,10 @@ class TrainConfig:
 
     def network(self) -> ArgNetConfig | GRConvNetConfig:
         """The network this run trains."""
+        channels = 2 if self.mask_input else 1
         if self.model == "grconvnet":
-            return GRConvNetConfig(channels=self.channels)
-        return ArgNetConfig(channels=self.channels, attention=self.model == "argnet")
+            return GRConvNetConfig(input_channels=channels, channels=self.channels)
+        return ArgNetConfig(input_channels=channels, channels=self.channels, attention=self.model == "argnet")
 
     def rate(self, step: int) -> float:
         """The learning rate of step `step` (0-based)."""

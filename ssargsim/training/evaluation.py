@@ -3,8 +3,8 @@
 The folder holds simulated samples (Jacquard's format, `ssargsim data grasps`; a `dataset.json`
 beside or above them), real Jacquard samples or Cornell samples, searched recursively; the
 format is told by the files present. Each image with at least one ground-truth rectangle is fed
-as in training (`network_input`: centred square crop, resized to the checkpoint's size, GR-ConvNet
-normalisation), its top-1 decoded grasp (over the view, or with `in_mask` inside the object's
+as in training (`GraspNetwork.inputs`: centred square crop, resized to the checkpoint's size,
+normalised to [-1, 1]; the object mask as a second channel for a network that takes it), its top-1 decoded grasp (over the view, or with `in_mask` inside the object's
 mask, as the cascade decodes) scored by the Jacquard metric in the resized image (IoU
 and angle do not change under the crop and the uniform resize). Written: `metrics.json`,
 `per_image.jsonl` (rectangles in the original image's pixels) and `overlays/*.png` for the
@@ -33,7 +33,6 @@ from ssargsim.perception.grasping.decoding import decode_grasps
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.metrics import JacquardCriterion, correct_predictions
 from ssargsim.perception.structures import GraspRectangles, iou, pairwise_iou
-from ssargsim.perception.grasping.inputs import network_input
 from ssargsim.perception.grasping.weights import GraspNetwork
 from ssargsim.planning.ssargnet.separation import separate_target
 from ssargsim.perception.structures.square_view import SquareView
@@ -97,7 +96,7 @@ def original_grasps(grasps: GraspRectangles, shape: tuple[int, int], size: int) 
 
 def view_mask(mask: np.ndarray, size: int) -> np.ndarray:
     """An (H, W) bool mask in the network's view: the centred square crop resized to `size`
-    (pixel centres sampled), as `network_input` makes the depth's."""
+    (pixel centres sampled), as `GraspNetwork.inputs` makes the depth's."""
     return SquareView.centred(mask.shape, size).crop(mask)
 
 
@@ -173,9 +172,13 @@ def evaluate_folder(checkpoint: GraspNetwork, data: Path, out: Path, config: Eva
         depth_map = sample.depth
         if config.separate and sample.mask is not None and (sample.mask & (sample.depth > 0)).any():
             depth_map = separate_target(sample.mask & (sample.depth > 0), sample.depth)  # Algorithm 1
-        image, _ = network_input(depth_map, size)
+        if checkpoint.takes_mask and sample.mask is None:
+            raise MissingDataError(f"{prefix}: no object mask, and {checkpoint.path} takes the target's mask "
+                                   "as a second channel (Cornell samples have none)")
+        inputs = checkpoint.inputs(depth_map, sample.mask)
+        image = inputs[0]
         truth = resized_grasps(sample.grasps, sample.shape, size)
-        maps = checkpoint.predict(torch.from_numpy(image)[None, None])
+        maps = checkpoint.predict(torch.from_numpy(inputs)[None])
         mask = view_mask(sample.mask, size) if config.in_mask and sample.mask is not None else None
         peaks = decode_grasps(maps, config.decode, mask=mask if mask is not None and mask.any() else None)
         prediction = peaks.rectangles()[:1]

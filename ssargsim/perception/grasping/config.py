@@ -16,7 +16,8 @@ class ArgNetConfig:
     """
 
     input_channels: int = 1
-    """1 for depth (the paper's input), 4 for RGB-D."""
+    """1 for depth (the paper's input); 2 for depth and the target's mask (an option,
+    `ssargsim.perception.grasping.inputs`); 4 for RGB-D."""
     channels: int = 32
     """Base width c: the encoder widens c -> 2c -> 4c -> 8c while it halves the map three times."""
     residual_modules: int = 5
@@ -54,7 +55,8 @@ class GRConvNetConfig:
     """
 
     input_channels: int = 1
-    """1 for depth (as ARG-Net is compared), 4 for the original RGB-D."""
+    """1 for depth (as ARG-Net is compared); 2 for depth and the target's mask; 4 for the original
+    RGB-D."""
     channels: int = 32
     """Base width c: c -> 2c -> 4c, the residual blocks at 4c and 1/4 of the input size."""
     residual_blocks: int = 5

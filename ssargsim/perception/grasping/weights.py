@@ -17,7 +17,7 @@ from torch import nn
 
 from ssargsim.errors import InputError
 from ssargsim.perception.grasping.config import ArgNetConfig, GRConvNetConfig
-from ssargsim.perception.grasping.inputs import network_input
+from ssargsim.perception.grasping.inputs import network_inputs
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.networks import build_network, count_parameters
 from ssargsim.perception.precision import as_float32, check_precision, inference
@@ -75,10 +75,26 @@ class GraspNetwork:
             maps = self.model(images.contiguous(memory_format=torch.channels_last))
         return GraspMaps(*(as_float32(m) for m in maps))
 
-    def maps(self, depth: np.ndarray) -> GraspMaps:
-        """The maps (1, 1, size, size) of one single-target depth map (m, 0 = invalid)."""
-        image, _ = network_input(depth, self.size)
-        return self.predict(torch.from_numpy(image)[None, None])
+    @property
+    def takes_mask(self) -> bool:
+        """Whether the network takes the target's mask as a second input channel."""
+        return self.config.input_channels == 2
+
+    def inputs(self, depth: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """The (C, size, size) input of a single-target depth map (m, 0 = invalid) and, for a
+        network that takes it, the target's (H, W) bool mask in the same pixels."""
+        if self.config.input_channels not in (1, 2):
+            raise InputError(f"{self.path}: a network of {self.config.input_channels} input channels takes "
+                             "RGB-D, which this project does not feed; use a depth (1) or depth + mask (2) network")
+        if self.takes_mask and mask is None:
+            raise InputError(f"{self.path} was trained with the target's mask as a second channel; pass the "
+                             "mask (a whole-scene planner cannot use this network)")
+        return network_inputs(depth, self.size, mask if self.takes_mask else None)
+
+    def maps(self, depth: np.ndarray, mask: np.ndarray | None = None) -> GraspMaps:
+        """The maps (1, 1, size, size) of one single-target depth map (m, 0 = invalid); `mask`,
+        the target's (H, W) bool mask, is used by a network that takes it and ignored otherwise."""
+        return self.predict(torch.from_numpy(self.inputs(depth, mask))[None])
 
 
 def network_record(config: ArgNetConfig | GRConvNetConfig, size: int, depth: str, view: str = "workspace",

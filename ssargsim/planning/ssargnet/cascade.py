@@ -226,7 +226,7 @@ def _plan_targets(frame: Frame, masks: np.ndarray, network: GraspNetwork, config
         mask_view = view.crop(mask)
         timing["separation"] += time.perf_counter() - clock
         clock = time.perf_counter()
-        maps = network.maps(single)
+        maps = network.maps(single, mask_view)
         search = _search_mask(frame, mask & measured, mask_view, view, misses, bool(failures.get(target)), config)
         peaks = decode_grasps(maps, config.decode, mask=search)
         if not len(peaks) and search is not mask_view:  # no peak away from the misses: the best one again
