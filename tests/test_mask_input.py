@@ -100,3 +100,18 @@ def test_a_depth_network_ignores_a_mask_and_a_mask_network_rejects_a_sample_with
             file.unlink()
     with pytest.raises(MissingDataError, match="no \\*_mask.png"):
         JacquardImages(data / "train", 96, "stereo", False, 1.0, 0, mask_input=True).load(0)
+
+
+def test_flattened_labels_counts_the_grasps_algorithm_1_hides(tmp_path):
+    import benchmark_scripts
+    from ssargsim.planning.ssargnet.separation import separate_target
+
+    script = benchmark_scripts.load("flattened_labels")
+    sample = _blade("0_knife")
+    mask = sample.mask
+    single = separate_target(mask, sample.depth)  # the blade (1 cm) lies below the target's mean depth
+    labels = GraspRectangles(np.array([[25.0, 47.5], [60.0, 47.5]]), np.zeros(2), np.full(2, 20.0), np.full(2, 8.0))
+    stored = GraspSample("0_knife", sample.rgb, single, mask, labels)
+    write_jacquard_sample(tmp_path / "set" / "0_knife", stored, stereo_depth=single)
+    counts = script.sample_counts(tmp_path / "set" / "0_knife", "stereo")
+    assert counts == {"mask_px": 8 * 76, "flat_px": 8 * 46, "labels": 2, "labels_flat": 1}  # the blade's label
