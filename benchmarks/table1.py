@@ -4,7 +4,8 @@ Checkpoints are found in --weights-dir as the shipped names (`argnet.pt`, `basel
 `grconvnet.pt`, `argnet_object.pt`) or any `<folder>/last.pt` (`ssargsim train argnet --out
 <folder>`); the model is read from each one's
 network record, so every checkpoint found gives a row and a model with none is listed as
-"not trained". Latency: batch 1, 1 x 240 x 240, --threads threads, median of --runs timed
+"not trained". Latency: batch 1, C x 240 x 240 (C = 2 for a network that takes the target's mask
+beside the depth, which is not scored on Cornell: no masks), --threads threads, median of --runs timed
 forward passes after --warmup (`grasp_latency.latency_ms`), each model as trained and with its
 batch norms folded. Accuracy (`ssargsim.training.evaluation`) on the simulated test set
 (--sim-test; --sim-test-object for a network of the per-object view, whose test set must be
@@ -58,7 +59,8 @@ def find_checkpoints(root: Path) -> list[tuple[str, GraspNetwork]]:
 def latency(checkpoint: GraspNetwork, size: int, runs: int, warmup: int) -> dict[str, float]:
     """Median forward time (ms) of the model as trained and with batch norms folded."""
     models = {("model", "plain"): checkpoint.model, ("model", "folded"): fold_batch_norm(checkpoint.model)}
-    image = torch.rand(1, 1, size, size).mul_(2).sub_(1).to(memory_format=torch.channels_last)
+    channels = checkpoint.config.input_channels  # 2: depth and the target's mask
+    image = torch.rand(1, channels, size, size).mul_(2).sub_(1).to(memory_format=torch.channels_last)
     times = latency_ms({k: m.to(memory_format=torch.channels_last) for k, m in models.items()}, image, runs, warmup)
     return {variant: float(np.median(values)) for (_, variant), values in times.items()}
 
@@ -69,7 +71,8 @@ def table(rows: list[dict]) -> str:
              "sim test % | Jacquard % (paper) | Jacquard, Alg. 1 via masks % | Cornell % |", "|" + "---|" * 10]
     for row in rows:
         paper = PAPER[row["model"]]
-        name = paper["name"] + (" (per-object view)" if row.get("view") == "object" else "")
+        name = paper["name"] + (" (per-object view)" if row.get("view") == "object" else "") + (
+            " (depth + mask)" if row.get("input_channels") == 2 else "")
         if row["checkpoint"] is None:
             lines.append(f"| {paper['name']} | not trained | | | ({paper['mb']:.2f}) | ({paper['ms']:.1f}) | | "
                          f"({paper['accuracy']:.1f}) | | |")
@@ -105,10 +108,13 @@ def table1(weights_dir: Path, sets: dict[str, Path | None], out: Path, threads: 
             continue
         row = {"model": checkpoint.name, "checkpoint": label, "weights": str(checkpoint.path), "view": checkpoint.view,
                "step": checkpoint.step, "parameters": checkpoint.parameters, "size": checkpoint.size,
+               "input_channels": checkpoint.config.input_channels,
                "ms": latency(checkpoint, size, runs, warmup)}
         for name in SETS:
             folder = sets.get("jacquard" if name == "jacquard_separated" else
                               "sim_test_object" if name == "sim_test" and checkpoint.view == "object" else name)
+            if name == "cornell" and checkpoint.takes_mask:
+                folder = None  # Cornell's samples have no object mask to feed it
             row[name] = None if folder is None else evaluate_folder(
                 checkpoint, folder, out / "evals" / label / name,
                 EvalConfig(overlays=overlays, threads=threads, separate=name == "jacquard_separated"))

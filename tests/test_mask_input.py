@@ -86,6 +86,13 @@ def test_a_run_with_the_mask_trains_a_two_channel_network_that_needs_the_mask(da
     metrics = evaluate_folder(network, data / "val", tmp_path / "eval", EvalConfig(overlays=1, threads=1))
     assert metrics["n_images"] == 2
     assert json.loads((tmp_path / "eval" / "metrics.json").read_text())["n_images"] == 2
+    import benchmark_scripts
+
+    rows = benchmark_scripts.load("table1").table1(tmp_path, {"sim_test": data / "val", "cornell": data / "val"},
+                                                   tmp_path / "table1", threads=1, size=96, runs=2, warmup=1)
+    row = next(r for r in rows if r.get("checkpoint") == "run")
+    assert row["input_channels"] == 2 and row["cornell"] is None and row["sim_test"]["n_images"] == 2
+    assert "(depth + mask)" in (tmp_path / "table1" / "table1.md").read_text()
 
 
 def test_a_depth_network_ignores_a_mask_and_a_mask_network_rejects_a_sample_without_one(data, tmp_path):
