@@ -1,7 +1,9 @@
 """Stores what the shipped grasp networks predict on one stored input, for tests/test_shipped_weights.py.
 
 The input is the Algorithm 1 depth map (stereo) of one sample of a simulated test set, saved as
-float32; for each shipped network the file keeps the four maps' sums and maxima and the top-3
+float32, and, for a network that takes the target's mask, the sample's mask (`input_mask.npy`;
+for the input stored before masks were, the pixels Algorithm 1 left above the fill depth); for
+each shipped network the file keeps the four maps' sums and maxima and the top-3
 decoded grasps. Rerun it whenever a shipped weights file changes; without --sample it keeps the
 stored input (so a network shipped later is stored on the same one):
 
@@ -28,11 +30,12 @@ REFERENCE = REPO_ROOT / "tests" / "data" / "grasp_reference"
 DECODE = DecodeConfig(max_grasps=3)
 
 
-def reference(depth: np.ndarray, name: str) -> dict:
-    """The summary of one shipped network's prediction on `depth` (m)."""
+def reference(depth: np.ndarray, name: str, mask: np.ndarray | None = None) -> dict:
+    """The summary of one shipped network's prediction on `depth` (m) and, for a network that
+    takes it, the target's (H, W) bool `mask`."""
     torch.set_num_threads(1)
     network = load_grasp_network(weights_dir() / f"{name}.pt")
-    maps = network.maps(depth)
+    maps = network.maps(depth, mask)
     peaks = decode_grasps(maps, DECODE)
     return {
         "sums": [float(m.sum()) for m in maps], "maxima": [float(m.max()) for m in maps],
@@ -51,11 +54,16 @@ def main() -> None:
             raise SystemExit(f"no stored input in {REFERENCE}; give --sample <prefix>")
         depth = np.load(REFERENCE / "input_depth.npy")
         sample = json.loads((REFERENCE / "predictions.json").read_text())["sample"]
+        if not (REFERENCE / "input_mask.npy").is_file():
+            np.save(REFERENCE / "input_mask.npy", depth < np.median(depth) - 1e-6)  # what Algorithm 1 left
     else:
-        depth, sample = load_jacquard_sample(args.sample, depth="stereo").depth.astype(np.float32), args.sample.name
+        loaded = load_jacquard_sample(args.sample, depth="stereo")
+        depth, sample = loaded.depth.astype(np.float32), args.sample.name
         REFERENCE.mkdir(parents=True, exist_ok=True)
         np.save(REFERENCE / "input_depth.npy", depth)
-    found = {name: reference(depth, name) for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()}
+        np.save(REFERENCE / "input_mask.npy", loaded.mask)
+    mask = np.load(REFERENCE / "input_mask.npy")
+    found = {name: reference(depth, name, mask) for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()}
     (REFERENCE / "predictions.json").write_text(json.dumps({"sample": sample, "networks": found}, indent=1))
     print(f"{REFERENCE}: {', '.join(found)}")
 

@@ -38,7 +38,8 @@ def test_shipped_weights_reproduce_the_stored_prediction(name):
     network = load_grasp_network(weights_dir() / f"{name}.pt")
     model, view = MODEL_AND_VIEW.get(name, (name, "workspace"))
     assert network.name == model and network.view == view and network.size == 240
-    now = _reference_module().reference(np.load(REFERENCE / "input_depth.npy"), name)
+    now = _reference_module().reference(np.load(REFERENCE / "input_depth.npy"), name,
+                                        np.load(REFERENCE / "input_mask.npy"))
     # map sums over 240 x 240 px: 0.1 is 2e-6 a pixel, what other CPUs' vector kernels differ by
     # (grconvnet's angle map on an AVX2-only host: 0.028)
     np.testing.assert_allclose(now["sums"], stored[name]["sums"], rtol=1e-4, atol=0.1)
