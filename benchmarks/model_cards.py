@@ -21,7 +21,9 @@ from ssargsim.perception.grasping.weights import SHIPPED, load_grasp_network
 TITLES = {"argnet": "ARG-Net", "baseline": "Baseline (ARG-Net without CBAM)", "grconvnet": "GR-ConvNet",
           "argnet_object": "ARG-Net on the per-object view",
           "argnet_tools5k": "ARG-Net on the 5,000-sample pool with tool-like shapes, weights averaged",
-          "grconvnet_tools5k": "GR-ConvNet on the 5,000-sample pool with tool-like shapes, weights averaged"}
+          "grconvnet_tools5k": "GR-ConvNet on the 5,000-sample pool with tool-like shapes, weights averaged",
+          "argnet_mask_tools5k": "ARG-Net with the target's mask as a second channel, on the same 5,000 samples, "
+                                 "weights averaged"}
 """Each shipped file's title, by file name."""
 
 

@@ -14,6 +14,10 @@
   ss-argnet-centroid       ARG-Net's quality weighted towards the centre of each target's mask
                            (`DecodeConfig.centroid_prior` = 3 RMS radii, chosen on the grasp data's
                            validation objects; a variant, not the paper's)
+  ss-argnet-mask-input     ARG-Net fed the target's mask as a second channel beside Algorithm 1's
+                           map (`argnet_mask_tools5k` weights; not the paper's input: Algorithm 1
+                           flattens the parts of a target below its mean depth, where most grasps
+                           of a tool lie)
   ss-argnet-contact        the fingertips kept off the table only down to where they meet the target
                            (`PoseConfig.contact_slack` = 1 cm, as in `ss-argnet-plus`; a variant)
   ss-argnet-tilt-floor     the normal's tilt reduced until the table backs the fingertips off at most
@@ -200,6 +204,7 @@ ObjectViewPlanner = register_planner("ss-argnet-object-view")(_ss_argnet(Cascade
 RGBDMasksPlanner = register_planner("ss-argnet-rgbd")(_ss_argnet(CascadeConfig(), segmentation="ssnet_rgbd"))
 CentroidPlanner = register_planner("ss-argnet-centroid")(_ss_argnet(CascadeConfig(
     decode=replace(CascadeConfig().decode, centroid_prior=3.0))))
+MaskInputPlanner = register_planner("ss-argnet-mask-input")(_ss_argnet(CascadeConfig(), grasp="argnet_mask_tools5k"))
 CONTACT_SLACK = 0.01
 """m: the fingertips clear the table down to the predicted width less this (set before measuring)."""
 ContactPlanner = register_planner("ss-argnet-contact")(
