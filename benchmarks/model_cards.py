@@ -92,7 +92,8 @@ def card(path: Path, row: dict | None, table1: Path) -> str:
         f"- Configuration: `{network.config}`.",
         f"- Input: a single-target depth map (Algorithm 1) in {_view(network)}, resized to {network.size} x "
         f"{network.size}, min-max normalised to [-1, 1] (`ssargsim.perception.grasping.inputs`); trained on the "
-        f"`{network.depth}` depth.",
+        f"`{network.depth}` depth" + ("; beside it, the target's mask as a second channel (-1 on the mask, +1 off "
+                                      "it; not the paper's input)." if network.takes_mask else "."),
         "- Output: quality, cos 2θ, sin 2θ and width maps; decoded by `ssargsim.perception.grasping.decoding`.",
         "", "## Data", "",
         f"- Folder: `{data.get('path')}`; objects `{data_card.get('objects')}`, seed {data_card.get('seed')}, "
