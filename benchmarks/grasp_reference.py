@@ -2,8 +2,8 @@
 
 The input is the Algorithm 1 depth map (stereo) of one sample of a simulated test set, saved as
 float32, and, for a network that takes the target's mask, the sample's mask (`input_mask.npy`;
-for the input stored before masks were, the pixels Algorithm 1 left above the fill depth); for
-each shipped network the file keeps the four maps' sums and maxima and the top-3
+for the input stored before masks were, the pixels Algorithm 1 left nearer than the fill depth);
+for each shipped network the file keeps the four maps' sums and maxima and the top-3
 decoded grasps. Rerun it whenever a shipped weights file changes; without --sample it keeps the
 stored input (so a network shipped later is stored on the same one):
 
@@ -54,8 +54,6 @@ def main() -> None:
             raise SystemExit(f"no stored input in {REFERENCE}; give --sample <prefix>")
         depth = np.load(REFERENCE / "input_depth.npy")
         sample = json.loads((REFERENCE / "predictions.json").read_text())["sample"]
-        if not (REFERENCE / "input_mask.npy").is_file():
-            np.save(REFERENCE / "input_mask.npy", depth < np.median(depth) - 1e-6)  # what Algorithm 1 left
     else:
         loaded = load_jacquard_sample(args.sample, depth="stereo")
         depth, sample = loaded.depth.astype(np.float32), args.sample.name
