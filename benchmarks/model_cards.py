@@ -23,7 +23,9 @@ TITLES = {"argnet": "ARG-Net", "baseline": "Baseline (ARG-Net without CBAM)", "g
           "argnet_tools5k": "ARG-Net on the 5,000-sample pool with tool-like shapes, weights averaged",
           "grconvnet_tools5k": "GR-ConvNet on the 5,000-sample pool with tool-like shapes, weights averaged",
           "argnet_mask_tools5k": "ARG-Net with the target's mask as a second channel, on the same 5,000 samples, "
-                                 "weights averaged"}
+                                 "weights averaged",
+          "baseline_mask_tools5k": "Baseline (ARG-Net without CBAM) with the target's mask as a second channel, on the "
+                                   "same 5,000 samples, weights averaged"}
 """Each shipped file's title, by file name."""
 
 

@@ -15,7 +15,8 @@ REFERENCE = REPO_ROOT / "tests" / "data" / "grasp_reference"
 PRESENT = [name for name in SHIPPED if (weights_dir() / f"{name}.pt").is_file()]
 """The grasp networks shipped so far (benchmarks/table1.py lists the others as not trained)."""
 MODEL_AND_VIEW = {"argnet_object": ("argnet", "object"), "argnet_tools5k": ("argnet", "workspace"),
-                  "grconvnet_tools5k": ("grconvnet", "workspace"), "argnet_mask_tools5k": ("argnet", "workspace")}
+                  "grconvnet_tools5k": ("grconvnet", "workspace"), "argnet_mask_tools5k": ("argnet", "workspace"),
+                  "baseline_mask_tools5k": ("baseline", "workspace")}
 """A shipped file's model and input view where its name is not its model's (default: (name, workspace))."""
 
 

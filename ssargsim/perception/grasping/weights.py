@@ -25,7 +25,7 @@ from ssargsim.perception.weights_file import read_network_file, resolve_shipped,
 
 _KINDS = {"argnet": ArgNetConfig, "grconvnet": GRConvNetConfig}
 SHIPPED = ("argnet", "baseline", "grconvnet", "argnet_object", "argnet_tools5k", "grconvnet_tools5k",
-           "argnet_mask_tools5k")
+           "argnet_mask_tools5k", "baseline_mask_tools5k")
 """The networks shipped in assets/weights/ (`<name>.pt`, each with a model card `<name>.md`)."""
 
 
