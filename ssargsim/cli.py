@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ssargsim import seeding
-from ssargsim.errors import ScenarioError, SsargsimError
+from ssargsim.errors import MissingDataError, ScenarioError, SsargsimError
 from ssargsim.perception.precision import PRECISIONS
 from ssargsim.seeding import Stream
 
@@ -92,6 +92,12 @@ def _executor_arguments(parser: argparse.ArgumentParser) -> None:
 def _precision_argument(parser: argparse.ArgumentParser, text: str = "network inference precision: float32, or "
                         "bfloat16 CPU autocast (faster on CPUs with AVX-512 BF16 or AMX)") -> None:
     parser.add_argument("--precision", choices=PRECISIONS, default="float32", help=text)
+
+
+def _grasp_weights_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--grasp-weights", metavar="NAME|FILE",
+                        help="the grasp network the planners run in place of their own: a shipped name (e.g. "
+                             "argnet_tools5k; see assets/weights/) or a weights file (default: each planner's own)")
 
 
 def _out_dir(text: str) -> Path:
@@ -347,14 +353,26 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scenarios = _with_friction(_scenarios(args.scenario), args.friction_scale)
     planner_factory(args.planner)  # an unknown planner fails here, before --out is created
+    _check_grasp_weights(args.grasp_weights)
     summary = run_benchmark(
         scenarios, args.planner, args.out, rounds=args.rounds, seed=args.seed, workers=args.workers,
-        config=replace(HarnessConfig(), video=args.video, precision=args.precision), progress=not args.quiet,
+        config=replace(HarnessConfig(), video=args.video, precision=args.precision, grasp_weights=args.grasp_weights),
+        progress=not args.quiet,
         executor=args.executor, ray_address=args.ray_address,
     )
     print(summary["table"])
     print(f"results in {args.out}: attempts.jsonl, rounds.jsonl, summary.json, run.json")
     return 0
+
+
+def _check_grasp_weights(name: str | None) -> None:
+    """An unknown name or a missing file of --grasp-weights fails before --out is created."""
+    if name is not None:
+        from ssargsim.perception.grasping.weights import SHIPPED, resolve_weights
+
+        if not resolve_weights(name).is_file():
+            raise MissingDataError(f"--grasp-weights {name!r} is neither a shipped network ({', '.join(SHIPPED)}) "
+                                   "nor a weights file")
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -364,7 +382,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from ssargsim.planning.registry import planner_factory
 
     chosen = tables.profile(args.profile)
-    common = {"config": HarnessConfig(precision=args.precision), "seed_offset": args.seed_offset,
+    _check_grasp_weights(args.grasp_weights)
+    common = {"config": HarnessConfig(precision=args.precision, grasp_weights=args.grasp_weights),
+              "seed_offset": args.seed_offset,
               "workers": args.workers, "progress": not args.quiet, "scenario_file": args.scenarios, "executor": args.executor, "ray_address": args.ray_address}
     if args.bench_command == "table3":
         if args.planner and len(args.planner) != 1:
@@ -478,6 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_arguments(p)
     p.add_argument("--friction-scale", type=_positive_float, default=None, help=friction_help)
     p.add_argument("--video", action="store_true", help="write an H.264 MP4 per round and key frames")
+    _grasp_weights_argument(p)
     _precision_argument(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", type=_out_dir, required=True)
@@ -647,6 +668,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--workers", type=_int_at_least(1), default=1)
         _executor_arguments(q)
         _precision_argument(q)
+        _grasp_weights_argument(q)
         if name == "table3":
             q.add_argument("--fail-below", type=_fraction, metavar="C_R",
                            help="exit with status 3 when the overall C_R (a fraction) is below this floor (CI)")

@@ -56,6 +56,15 @@ def test_run_rejects_unknown_planner_before_creating_out(tmp_path: Path, capsys)
     assert not out.exists()
 
 
+@pytest.mark.parametrize("command", [["run", "--scenario", "similar-adjacent", "--planner", "ss-argnet"],
+                                     ["bench", "table3"], ["bench", "table4"]])
+def test_unknown_grasp_weights_are_refused_before_creating_out(command: list[str], tmp_path: Path, capsys) -> None:
+    out = tmp_path / "run"
+    line = _fails([*command, "--grasp-weights", "argnet_nope", "--out", str(out)], capsys)
+    assert "'argnet_nope' is neither a shipped network (argnet, " in line
+    assert not out.exists()
+
+
 def test_run_rejects_unknown_scenario_before_creating_out(tmp_path: Path, capsys) -> None:
     out = tmp_path / "run"
     assert "unknown scenario" in _fails(["run", "--scenario", "nope", "--planner", "oracle", "--out", str(out)], capsys)

@@ -3,6 +3,7 @@
 import hashlib
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -79,6 +80,21 @@ class Weighted:
     @property
     def weights(self):
         return {"grasp": Weighted.WEIGHTS}
+
+    def plan(self, observation):
+        return []
+
+
+@register_planner("test-chooses-weights")
+class ChoosesWeights:
+    """Plans nothing, with the run's grasp weights (a file) in place of its own (`Weighted.WEIGHTS`)."""
+
+    def __init__(self, context: PlannerContext):
+        self.path = Path(context.chosen_grasp_weights(Weighted.WEIGHTS))
+
+    @property
+    def weights(self):
+        return {"grasp": self.path}
 
     def plan(self, observation):
         return []
@@ -235,6 +251,26 @@ def test_a_run_records_its_weights_and_refuses_to_resume_with_others(scenario, t
     before = (out / "attempts.jsonl").read_text()
     run_benchmark([short], "test-weighted", out, rounds=1, progress=False)
     assert (out / "attempts.jsonl").read_text() == before
+
+
+def test_the_runs_grasp_weights_reach_the_planner_and_are_recorded(scenario, tmp_path, monkeypatch):
+    own, chosen = tmp_path / "own.pt", tmp_path / "chosen.pt"
+    own.write_bytes(b"own")
+    chosen.write_bytes(b"chosen")
+    monkeypatch.setattr(Weighted, "WEIGHTS", own)
+    out, short = tmp_path / "run", replace(scenario, consecutive_failure_limit=1)
+    config = HarnessConfig(grasp_weights=str(chosen))
+    run_benchmark([short], "test-chooses-weights", out, rounds=1, config=config, progress=False)
+    run = json.loads((out / "run.json").read_text())["config"]
+    assert run["harness"]["grasp_weights"] == str(chosen)
+    assert run["weights"] == {"grasp": {"file": "chosen.pt", "sha256": hashlib.sha256(b"chosen").hexdigest()}}
+    with pytest.raises(SsargsimError, match="other weights"):  # resumed without them: the planner's own
+        run_benchmark([short], "test-chooses-weights", out, rounds=1, progress=False)
+    with pytest.raises(UnknownPlannerError, match="does not run the grasp weights"):
+        run_benchmark([short], "test-weighted", tmp_path / "ignores", rounds=1, config=config, progress=False)
+    with pytest.raises(UnknownPlannerError, match="runs no grasp network"):
+        run_benchmark([short], "test-nothing", tmp_path / "none", rounds=1, config=config, progress=False)
+    assert not (tmp_path / "ignores").exists() and not (tmp_path / "none").exists()
 
 
 def test_a_planner_without_weights_records_none_and_bad_weights_fail(reference):

@@ -86,6 +86,30 @@ def test_the_verified_planner_is_the_cascade_with_the_check():
     assert plus.verify.balance_m is None and balanced == replace(plus, verify=replace(plus.verify, balance_m=0.02))
 
 
+@pytest.mark.skipif(not {"argnet_tools5k", "grconvnet_tools5k", "baseline"} <= set(PRESENT),
+                    reason="the 5,000-sample networks and the Baseline are not all shipped")
+def test_a_runs_grasp_weights_replace_the_planners_own_and_nothing_else():
+    from ssargsim.errors import ConfigError, UnknownPlannerError
+    from ssargsim.planning.context import PlannerContext
+    from ssargsim.planning.registry import make_planner
+
+    def grasp_file(name: str, weights: str | None) -> str:
+        return make_planner(name, PlannerContext(grasp_weights=weights)).weights["grasp"].name
+
+    plus, swapped = make_planner("ss-argnet-plus"), make_planner("ss-argnet-plus", PlannerContext(grasp_weights="argnet_tools5k"))
+    assert swapped.config == plus.config and swapped.weights["segmentation"] == plus.weights["segmentation"]
+    assert swapped.weights["grasp"].name == "argnet_tools5k.pt" and plus.weights["grasp"].name == "argnet.pt"
+    assert grasp_file("ss-argnet-mask-input", None) == "argnet_mask_tools5k.pt"
+    assert grasp_file("ss-argnet-mask-input", "baseline") == "baseline.pt"
+    assert grasp_file("ss-argnet-oracle-masks", "argnet_tools5k") == "argnet_tools5k.pt"
+    assert grasp_file("grconvnet", "grconvnet_tools5k") == "grconvnet_tools5k.pt"
+    assert grasp_file("ss-argnet", str(weights_dir() / "baseline.pt")) == "baseline.pt"  # a file, not a name
+    with pytest.raises(UnknownPlannerError, match="runs no grasp network"):
+        make_planner("oracle", PlannerContext(grasp_weights="argnet_tools5k"))
+    with pytest.raises(ConfigError, match="grasp_weights"):
+        PlannerContext(grasp_weights=" ")
+
+
 @pytest.mark.skipif("argnet" not in PRESENT, reason="assets/weights/argnet.pt is not shipped")
 def test_the_uncovered_planners_add_only_the_fallback():
     from ssargsim.planning.registry import make_planner

@@ -49,6 +49,10 @@ def test_the_quick_table3_runs_every_group_and_writes_the_three_files(tiny_file,
     assert stored["_provenance"]["profile"] == "quick"
     text = (out / "table3.md").read_text()
     assert "PRIVILEGED" in text and "92.8 %" in text  # the oracle is marked; the paper's value beside ours
+    assert stored["_provenance"]["grasp_weights"] is None and "grasp weights" not in text
+    swapped = tables.table3_markdown(rows, "ss-argnet", tables.profile("quick"), 1, "argnet_tools5k")
+    assert swapped.startswith("# Table III — `ss-argnet` (PRIVILEGED), grasp weights `argnet_tools5k`, profile `quick`, "
+                              "seed offset 1")
     assert (out / "table3.csv").read_text().count("\n") == 1 + len(rows)
     assert (out / "runs" / "oracle-geometric" / "rounds.jsonl").is_file()
     assert (out / "table3.png").stat().st_size > 10_000

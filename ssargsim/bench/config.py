@@ -24,6 +24,9 @@ class HarnessConfig:
     until at rest; a pile still moving at `max_time` is flagged (`settled` = False)."""
     precision: str = "float32"
     """Inference precision of the planners' networks (`PlannerContext.precision`): float32 or bfloat16."""
+    grasp_weights: str | None = None
+    """The grasp network the planners run in place of their own (`PlannerContext.grasp_weights`:
+    a shipped name or a weights file); None: each planner's own."""
     video: bool = False
     video_size: tuple[int, int] = (480, 360)
     """Overview video frame (px); rendering on the CPU is nearly all of a video's cost."""

@@ -65,6 +65,7 @@ def planner_context(config: HarnessConfig) -> PlannerContext:
     return PlannerContext(
         cell=config.cell, opening_margin=config.executor.width_margin,
         pregrasp_distance=config.executor.pregrasp_distance, precision=config.precision,
+        grasp_weights=config.grasp_weights,
     )
 
 

@@ -132,7 +132,8 @@ def table3_rows(summary: dict, order: Sequence[str] = TABLE3_GROUPS) -> dict[str
     return {name: dict(by_scenario[name]) for name in [*names, OVERALL]}
 
 
-def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_offset: int) -> str:
+def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_offset: int,
+                    grasp_weights: str | None = None) -> str:
     """Table III laid out as the paper's, our columns and then the paper's."""
     header = ("| Objects / Scene | Scenes | N_O | SG+FG | FG | C_R [95 % cluster bootstrap] | DR | Lost | "
               "Collisions / attempt | Disturbance (mm) | Response median / p95 (s) | Cycle median (s) | "
@@ -149,8 +150,8 @@ def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_o
             f"{format_value(s, 'collisions_per_attempt', 2, 1.0, '')} | {format_value(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
             f"{response} | {format_value(s, 'cycle_time_median_s', 2, 1.0, '')} | {paper_cell} |")
     privileged = any(s.get("privileged") for s in rows.values())
-    return (f"# Table III — `{planner}`{' (PRIVILEGED)' if privileged else ''}, profile `{chosen.name}`, "
-            f"seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n\nC_R = SG/(SG+FG): successful grasps over "
+    return (f"# Table III — `{planner}`{' (PRIVILEGED)' if privileged else ''}{_weights_clause(grasp_weights)}, "
+            f"profile `{chosen.name}`, seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n\nC_R = SG/(SG+FG): successful grasps over "
             "attempts. Cycle: the wall time of capture + planning + execution (IK and physics) of an executed "
             "attempt on this CPU; the robot's simulated motion is not in it. The paper's values are its real-robot "
             "results (Table III), shown for comparison only.\n")
@@ -174,8 +175,14 @@ def _csv_row(group: str, s: dict[str, Any], **extra: Any) -> dict[str, Any]:
             "privileged": s["privileged"]}
 
 
-def _provenance(chosen: Profile, seed_offset: int, planners: Sequence[str]) -> dict[str, Any]:
-    return {"profile": chosen.name, "seed_offset": seed_offset, "planners": list(planners), "commit": git_commit()}
+def _provenance(chosen: Profile, seed_offset: int, planners: Sequence[str], grasp_weights: str | None) -> dict[str, Any]:
+    return {"profile": chosen.name, "seed_offset": seed_offset, "planners": list(planners),
+            "grasp_weights": grasp_weights, "commit": git_commit()}
+
+
+def _weights_clause(grasp_weights: str | None) -> str:
+    """The tables' titles name the grasp weights a run swapped in (`HarnessConfig.grasp_weights`)."""
+    return "" if grasp_weights is None else f", grasp weights `{grasp_weights}`"
 
 
 def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0, workers: int = 1,
@@ -188,10 +195,10 @@ def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0,
     summary = run_planners([planner], scenarios, out, workers, config, progress, executor, ray_address)[planner]
     rows = table3_rows(summary)
     out = Path(out)
-    (out / "table3.md").write_text(table3_markdown(rows, planner, chosen, seed_offset))
+    (out / "table3.md").write_text(table3_markdown(rows, planner, chosen, seed_offset, config.grasp_weights))
     (out / "table3.csv").write_text(_csv([_csv_row(g, s, planner=planner) for g, s in rows.items()]))
-    (out / "table3.json").write_text(json.dumps(rows | {"_provenance": _provenance(chosen, seed_offset, [planner])},
-                                                indent=1))
+    provenance = _provenance(chosen, seed_offset, [planner], config.grasp_weights)
+    (out / "table3.json").write_text(json.dumps(rows | {"_provenance": provenance}, indent=1))
     completion_bars({planner: rows}, out / "table3.png", f"Table III, {planner} ({chosen.name} profile)",
                     {g: v[4] for g, v in PAPER_TABLE3.items()})
     if panels:
@@ -203,7 +210,8 @@ def write_table3(out: Path, planner: str, chosen: Profile, seed_offset: int = 0,
 
 
 def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_offset: int,
-                    paired: dict[str, dict] | None = None, reference: str | None = None) -> str:
+                    paired: dict[str, dict] | None = None, reference: str | None = None,
+                    grasp_weights: str | None = None) -> str:
     """Table IV: each planner's C_R on the stacked, unknown and both groups and on all three
     pooled, its paired difference against `reference` (`paired`: planner -> `paired_difference`),
     then the paper's rows."""
@@ -225,7 +233,7 @@ def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_o
               "Reported in the paper (real robot; **not run here**):", "",
               "| Method | Stacked | Unknown | DoF | C_R |", "|---|---|---|---:|---:|"]
     lines += [f"| {m} | {'yes' if s else '-'} | {'yes' if u else '-'} | {d} | {100 * c:.1f} % |" for m, s, u, d, c in PAPER_TABLE4]
-    return (f"# Table IV — profile `{chosen.name}`, seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n")
+    return (f"# Table IV — profile `{chosen.name}`, seed offset {seed_offset}{_weights_clause(grasp_weights)}\n\n" + "\n".join(lines) + "\n")
 
 
 def _group_rounds(folder: RunFolder, names: Sequence[str]) -> list[RoundRecord]:
@@ -258,17 +266,19 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
     results = {p: pooled_summaries(f, rounds[p], TABLE4_GROUPS) for p, f in folders.items()}
     reference = "ss-argnet" if "ss-argnet" in planners else planners[0]
     paired = {p: paired_difference(rounds[p], rounds[reference]) for p in planners if p != reference}
-    (out / "table4.md").write_text(table4_markdown(results, chosen, seed_offset, paired, reference))
+    (out / "table4.md").write_text(table4_markdown(results, chosen, seed_offset, paired, reference,
+                                                               config.grasp_weights))
     (out / "table4.csv").write_text(_csv([_csv_row(g, s, planner=p) for p, rows in results.items()
                                           for g, s in rows.items()]))
     (out / "table4.json").write_text(json.dumps(
         results | {"_paired": {"reference": reference, "planners": paired},
-                   "_provenance": _provenance(chosen, seed_offset, planners)}, indent=1))
+                   "_provenance": _provenance(chosen, seed_offset, planners, config.grasp_weights)}, indent=1))
     completion_bars(results, out / "table4.png", f"Table IV groups ({chosen.name} profile)")
     for with_cf in planners:  # an ablation's rounds are among these: collision_ablation[_<planner>].*
         if f"{with_cf}-no-cf" in planners:
             stem = "collision_ablation" if with_cf == "ss-argnet" else f"collision_ablation_{with_cf}"
-            collision_ablation_report(out, chosen, seed_offset, (with_cf, f"{with_cf}-no-cf"), stem)
+            collision_ablation_report(out, chosen, seed_offset, (with_cf, f"{with_cf}-no-cf"), stem,
+                                      config.grasp_weights)
     return results
 
 
@@ -306,12 +316,12 @@ def write_collision_ablation(out: Path, chosen: Profile, seed_offset: int = 0, w
     """With and without the collision-free strategy on the stacked groups: collision_ablation.md/.json."""
     scenarios = groups(STACKED_GROUPS, chosen, seed_offset, scenario_file)
     run_planners(planners, scenarios, out, workers, config, progress, executor, ray_address)
-    return collision_ablation_report(out, chosen, seed_offset, planners)
+    return collision_ablation_report(out, chosen, seed_offset, planners, grasp_weights=config.grasp_weights)
 
 
 def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
                               planners: tuple[str, str] = ("ss-argnet", "ss-argnet-no-cf"),
-                              stem: str = "collision_ablation") -> dict[str, Any]:
+                              stem: str = "collision_ablation", grasp_weights: str | None = None) -> dict[str, Any]:
     """`stem`.md/.json/.png from the planners' run folders under `out/runs` (a collision-ablation
     or a Table IV bench): their stacked groups' rounds, whatever else they hold."""
     folders = {p: RunFolder(Path(out) / "runs" / p) for p in planners}
@@ -331,7 +341,8 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
                          f"{format_value(s, 'lower_target_fraction')} ({format_value(s, 'success_rate_lower_target')}) | "
                          f"{format_value(s, 'loaded_target_fraction')} ({format_value(s, 'success_rate_loaded_target')}) | "
                          f"{format_value(s, 'pile_fraction_on_others', 0)} / {format_value(s, 'pile_fraction_carrying', 0)} |")
-    text = (f"# Collision-free strategy ablation — profile `{chosen.name}`, seed offset {seed_offset}\n\n"
+    text = (f"# Collision-free strategy ablation — profile `{chosen.name}`, seed offset {seed_offset}"
+            f"{_weights_clause(grasp_weights)}\n\n"
             + "\n".join(lines) + f"\n\nPaired difference of C_R (`{planners[0]}` minus `{planners[1]}`, same scenes): "
             f"{100 * paired['difference']:+.1f} points, 95 % paired cluster bootstrap [{100 * paired['ci95_low']:+.1f}, "
             f"{100 * paired['ci95_high']:+.1f}] over {paired['paired_rounds']} rounds. Paper (Sec. V-D): "
@@ -343,7 +354,7 @@ def collision_ablation_report(out: Path, chosen: Profile, seed_offset: int,
             "share of a pile's objects resting on others, and of those carrying another (n/a before it was "
             "recorded).\n")
     result = {"planners": list(planners), "paired_difference": paired, "by_planner": by_planner,
-              "_provenance": _provenance(chosen, seed_offset, planners)}
+              "_provenance": _provenance(chosen, seed_offset, planners, grasp_weights)}
     out = Path(out)
     (out / f"{stem}.md").write_text(text)
     (out / f"{stem}.json").write_text(json.dumps(result, indent=1))

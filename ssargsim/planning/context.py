@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from ssargsim.errors import ConfigError
 from ssargsim.perception.precision import check_precision
@@ -26,6 +27,10 @@ class PlannerContext:
     precision: str = "float32"
     """Inference precision of a planner's networks: float32, or bfloat16 (CPU autocast; faster on
     CPUs with AVX-512 BF16 or AMX): `ssargsim.perception.precision`."""
+    grasp_weights: str | None = None
+    """The grasp network a planner runs (a shipped name, e.g. `argnet_tools5k`, or a weights file)
+    in place of its own; None: the planner's own. `registry.make_planner` refuses a planner that
+    does not run it."""
 
     def __post_init__(self) -> None:
         check_precision(self.precision)
@@ -33,3 +38,9 @@ class PlannerContext:
             raise ConfigError(f"opening_margin must be in [0, 0.085) m, got {self.opening_margin}")
         if not self.pregrasp_distance > 0.0:
             raise ConfigError(f"pregrasp_distance must be > 0 m, got {self.pregrasp_distance}")
+        if self.grasp_weights is not None and not str(self.grasp_weights).strip():
+            raise ConfigError("grasp_weights must name shipped weights or a file, or be None for the planner's own")
+
+    def chosen_grasp_weights(self, own: str | Path) -> str:
+        """The grasp weights to load: the run's `grasp_weights` when it names them, else the planner's `own`."""
+        return str(own if self.grasp_weights is None else self.grasp_weights)

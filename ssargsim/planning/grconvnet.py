@@ -50,7 +50,8 @@ class GRConvNetPlanner:
         base = config or CascadeConfig()
         self.config = replace(base, collision_free=False, pose=replace(base.pose, align_normal=False),
                               decode=replace(base.decode, max_grasps=PEAKS_PER_GRASP * base.max_grasps))
-        self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)), self.context.precision)
+        chosen = resolve_weights(self.context.chosen_grasp_weights(grasp_weights))
+        self.network = network or load_grasp_network(chosen, self.context.precision)
         self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
         self._misses: list[np.ndarray] = []
 

@@ -11,10 +11,12 @@ Register your own without touching the harness:
         def plan(self, observation): ...
 
 Planners can also live in your own module: `--planner mypackage.module:ClassName`.
-Optional members: `privileges` (a frozenset of `Privilege`; empty by default: the planner sees
-only what a real robot sees), `feedback(feedback: Feedback)`, called after every cycle, and
-`weights` (a mapping of role, e.g. "segmentation", to the file of a network the planner runs: the
-harness records each file's digest and refuses to resume a run with other weights).
+A planner that runs a grasp network loads `context.chosen_grasp_weights(its own)`, so a run's
+`--grasp-weights` swaps the network without a new class. Optional members: `privileges` (a
+frozenset of `Privilege`; empty by default: the planner sees only what a real robot sees),
+`feedback(feedback: Feedback)`, called after every cycle, and `weights` (a mapping of role, e.g.
+"segmentation", to the file of a network the planner runs: the harness records each file's digest
+and refuses to resume a run with other weights).
 """
 
 from __future__ import annotations
@@ -92,7 +94,23 @@ def make_planner(name: str, context: PlannerContext | None = None) -> Planner:
     if not isinstance(planner, Planner):
         raise UnknownPlannerError(f"{name!r} built {planner!r}, which has no plan(observation) method")
     privileges(planner)  # validates the declaration
+    if context is not None and context.grasp_weights is not None:
+        _check_grasp_weights(name, planner, context.grasp_weights)
     return planner
+
+
+def _check_grasp_weights(name: str, planner: Planner, chosen: str) -> None:
+    """Refuses a planner that does not run the grasp weights its context names."""
+    from ssargsim.perception.grasping.weights import resolve_weights
+
+    expected = resolve_weights(chosen).resolve()
+    runs = weights_files(planner).get("grasp")
+    if runs is None or Path(runs).resolve() != expected:
+        raise UnknownPlannerError(
+            f"planner {name!r} does not run the grasp weights asked for ({chosen!r}, {expected}); it runs "
+            f"{'no grasp network' if runs is None else runs}. Use a planner that loads "
+            "`PlannerContext.chosen_grasp_weights(...)` (the cascades, grconvnet), or drop --grasp-weights"
+        )
 
 
 def degrees_of_freedom(name: str) -> int:

@@ -150,7 +150,8 @@ class CascadePlanner:
         self.context = context or PlannerContext()
         self.config = config
         self.segmenter = segmenter
-        self.network = network or load_grasp_network(resolve_weights(str(grasp_weights)), self.context.precision)
+        chosen = resolve_weights(self.context.chosen_grasp_weights(grasp_weights))
+        self.network = network or load_grasp_network(chosen, self.context.precision)
         self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
         self._misses: list[np.ndarray] = []
 
