@@ -150,8 +150,9 @@ def table3_markdown(rows: dict[str, dict], planner: str, chosen: Profile, seed_o
             f"{format_value(s, 'collisions_per_attempt', 2, 1.0, '')} | {format_value(s, 'mean_disturbance_m', 1, 1000.0, '')} | "
             f"{response} | {format_value(s, 'cycle_time_median_s', 2, 1.0, '')} | {paper_cell} |")
     privileged = any(s.get("privileged") for s in rows.values())
-    return (f"# Table III — `{planner}`{' (PRIVILEGED)' if privileged else ''}{_weights_clause(grasp_weights)}, "
-            f"profile `{chosen.name}`, seed offset {seed_offset}\n\n" + "\n".join(lines) + "\n\nC_R = SG/(SG+FG): successful grasps over "
+    title = (f"# Table III — `{planner}`{' (PRIVILEGED)' if privileged else ''}{_weights_clause(grasp_weights)}, "
+             f"profile `{chosen.name}`, seed offset {seed_offset}")
+    return (title + "\n\n" + "\n".join(lines) + "\n\nC_R = SG/(SG+FG): successful grasps over "
             "attempts. Cycle: the wall time of capture + planning + execution (IK and physics) of an executed "
             "attempt on this CPU; the robot's simulated motion is not in it. The paper's values are its real-robot "
             "results (Table III), shown for comparison only.\n")
@@ -233,7 +234,8 @@ def table4_markdown(results: dict[str, dict[str, dict]], chosen: Profile, seed_o
               "Reported in the paper (real robot; **not run here**):", "",
               "| Method | Stacked | Unknown | DoF | C_R |", "|---|---|---|---:|---:|"]
     lines += [f"| {m} | {'yes' if s else '-'} | {'yes' if u else '-'} | {d} | {100 * c:.1f} % |" for m, s, u, d, c in PAPER_TABLE4]
-    return (f"# Table IV — profile `{chosen.name}`, seed offset {seed_offset}{_weights_clause(grasp_weights)}\n\n" + "\n".join(lines) + "\n")
+    title = f"# Table IV — profile `{chosen.name}`, seed offset {seed_offset}{_weights_clause(grasp_weights)}"
+    return title + "\n\n" + "\n".join(lines) + "\n"
 
 
 def _group_rounds(folder: RunFolder, names: Sequence[str]) -> list[RoundRecord]:
@@ -266,8 +268,8 @@ def write_table4(out: Path, planners: Sequence[str], chosen: Profile, seed_offse
     results = {p: pooled_summaries(f, rounds[p], TABLE4_GROUPS) for p, f in folders.items()}
     reference = "ss-argnet" if "ss-argnet" in planners else planners[0]
     paired = {p: paired_difference(rounds[p], rounds[reference]) for p in planners if p != reference}
-    (out / "table4.md").write_text(table4_markdown(results, chosen, seed_offset, paired, reference,
-                                                               config.grasp_weights))
+    text = table4_markdown(results, chosen, seed_offset, paired, reference, config.grasp_weights)
+    (out / "table4.md").write_text(text)
     (out / "table4.csv").write_text(_csv([_csv_row(g, s, planner=p) for p, rows in results.items()
                                           for g, s in rows.items()]))
     (out / "table4.json").write_text(json.dumps(
