@@ -217,3 +217,15 @@ def test_without_a_table_the_tcp_is_not_lifted():
     raised = grasp_pose([100.0, 80.0], 0.0, 40.0, _plane(0.01), K, T_BASE_CAMERA, PoseConfig(table_height=-0.01),
                         fingers=REACH_20MM)
     assert raised.position[2] == pytest.approx(-0.01 + 0.002 + 0.02)
+
+
+def test_fingers_of_a_context_use_its_cell_and_opening_margin() -> None:
+    from ssargsim.planning.context import PlannerContext
+    from ssargsim.sim.gripper import calibrate_gripper
+
+    context = PlannerContext(opening_margin=0.01)
+    fingers = Fingers.of(context)
+    calibration = calibrate_gripper(context.cell)
+    assert fingers.opening_margin == 0.01
+    for gap in (0.0, 0.04, 0.085):
+        assert fingers.reach(gap) == calibration.tip_depth_for_width(gap)

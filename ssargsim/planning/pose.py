@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -38,7 +39,11 @@ from ssargsim.geometry import axis_angle_to_matrix, backproject, rotation_betwee
 from ssargsim.grasp import Grasp
 from ssargsim.planning.config import PoseConfig
 from ssargsim.planning.pointcloud import depth_to_points, surface_normal
+from ssargsim.sim.gripper import calibrate_gripper
 from ssargsim.sim.robot import GRIPPER_MAX_WIDTH
+
+if TYPE_CHECKING:
+    from ssargsim.planning.context import PlannerContext
 
 _DOWN = np.array([0.0, 0.0, -1.0])
 _CLOSING_SAMPLES = 9
@@ -52,6 +57,11 @@ class Fingers:
 
     reach: Callable[[float], float]
     opening_margin: float = 0.0
+
+    @classmethod
+    def of(cls, context: PlannerContext) -> Fingers:
+        """The fingers of the context's cell, opened as its executor opens them."""
+        return cls(calibrate_gripper(context.cell).tip_depth_for_width, context.opening_margin)
 
     def lowest_tip(self, tcp: np.ndarray, rotation: np.ndarray, width: float, until: float = 0.0) -> float:
         """The lowest z (m, base frame) a fingertip reaches while closing from the opening down to

@@ -85,7 +85,6 @@ from ssargsim.planning.observation import Feedback, Observation, Privilege
 from ssargsim.planning.pose import Fingers
 from ssargsim.planning.registry import register_planner
 from ssargsim.planning.strategy import failed_surface_point
-from ssargsim.sim.gripper import calibrate_gripper
 
 if TYPE_CHECKING:
     from ssargsim.perception.grasping.weights import GraspNetwork
@@ -152,7 +151,7 @@ class CascadePlanner:
         self.segmenter = segmenter
         chosen = resolve_weights(self.context.chosen_grasp_weights(grasp_weights))
         self.network = network or load_grasp_network(chosen, self.context.precision)
-        self._fingers = Fingers(calibrate_gripper(self.context.cell).tip_depth_for_width, self.context.opening_margin)
+        self._fingers = Fingers.of(self.context)
         self._misses: list[np.ndarray] = []
 
     @property
