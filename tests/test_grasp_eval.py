@@ -4,6 +4,7 @@ Jacquard and Cornell samples; a perfect model scores 100 %; one-line errors, not
 import json
 import os
 import shutil
+import sys
 from pathlib import Path
 
 import cv2
@@ -283,3 +284,18 @@ def test_table1_only_measures_the_named_rows_and_keeps_the_others(trained, real,
     assert after["a"] == before["a"]  # kept as it was, latency and all
     assert after["b"]["sim_test"]["n_images"] == before["b"]["sim_test"]["n_images"]
     assert "| ARG-Net | a |" in (out / "table1.md").read_text()
+
+
+def test_object_overlays_draws_each_network_on_the_named_objects_images(trained, tmp_path, monkeypatch, capsys):
+    data, checkpoint = trained
+    overlays = benchmark_scripts.load("object_overlays")
+    out = tmp_path / "bar1.jpg"
+    monkeypatch.setattr(sys, "argv", ["object_overlays", "--data", str(data / "val"), "--object", "bar1",
+                                      "--eval", f"a={checkpoint}", "--eval", f"b={checkpoint}", "--out", str(out)])
+    overlays.main()
+    picture = cv2.imread(str(out))
+    size = 96  # the tiny network's view
+    assert picture.shape == (overlays.TITLE_PX + size, 2 * overlays.PANELS * size, 3)  # one image, two networks
+    assert "a: " in capsys.readouterr().out
+    with pytest.raises(MissingDataError, match="no sample of object 'spoon'"):
+        overlays.object_subset(data / "val", "spoon", 4, tmp_path)
