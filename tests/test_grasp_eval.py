@@ -16,7 +16,7 @@ from torch import nn
 from ssargsim.cli import main
 from ssargsim.datasets.jacquard import write_jacquard_sample
 from ssargsim.datasets.sample import GraspSample
-from ssargsim.errors import ConfigError, MissingDataError
+from ssargsim.errors import ConfigError, InputError, MissingDataError
 from ssargsim.paths import SHARED_DIR
 from ssargsim.perception.grasping.maps import GraspMaps
 from ssargsim.perception.grasping.targets import rectangle_maps
@@ -24,6 +24,7 @@ from ssargsim.perception.structures import GraspRectangles
 from ssargsim.training.argnet import resized_grasps, train
 from ssargsim.training.config import TrainConfig
 from ssargsim.perception.grasping import ArgNetConfig
+from ssargsim.perception.grasping.networks import ARGNet
 from ssargsim.perception.grasping import weights
 from ssargsim.perception import weights_file
 from ssargsim.perception.grasping.weights import GraspNetwork, export_grasp_network, load_grasp_network
@@ -299,3 +300,27 @@ def test_object_overlays_draws_each_network_on_the_named_objects_images(trained,
     assert "a: " in capsys.readouterr().out
     with pytest.raises(MissingDataError, match="no sample of object 'spoon'"):
         overlays.object_subset(data / "val", "spoon", 4, tmp_path)
+
+
+def test_attention_split_by_radius_on_a_disc_weighted_in_its_middle():
+    attention = benchmark_scripts.load("attention_maps")
+    rows, cols = np.mgrid[0:41, 0:41]
+    r = np.hypot(rows - 20, cols - 20)
+    mask = r <= 20
+    rms = np.sqrt((r[mask] ** 2).mean())  # 20 / sqrt(2) for a uniform disc, about 14.1 px
+    weights = np.where(r < 0.5 * rms, 1.0, 0.25)
+    middle, outer, correlation = attention.split_by_radius(weights, mask)
+    assert (middle, outer) == (1.0, 0.25)
+    assert correlation < -0.5
+
+
+def test_attention_maps_need_a_network_with_cbam():
+    attention = benchmark_scripts.load("attention_maps")
+    baseline = GraspNetwork(ARGNet(ArgNetConfig(channels=8, attention=False)).eval(), ArgNetConfig(channels=8, attention=False),
+                            64, "stereo", 0, 0)
+    with pytest.raises(InputError, match="no CBAM"):
+        attention.spatial_weights(baseline, np.zeros((1, 64, 64), np.float32))
+    argnet = GraspNetwork(ARGNet(ArgNetConfig(channels=8)).eval(), ArgNetConfig(channels=8), 64, "stereo", 0, 0)
+    maps = attention.spatial_weights(argnet, np.zeros((1, 64, 64), np.float32))
+    assert len(maps) == ArgNetConfig().residual_modules and maps[0].shape == (64, 64)
+    assert all(((m > 0) & (m < 1)).all() for m in maps)
