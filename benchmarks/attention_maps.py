@@ -17,17 +17,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 import torch
 
+from ssargsim.datasets.jacquard import load_jacquard_sample
 from ssargsim.errors import InputError
 from ssargsim.perception.captions import caption
 from ssargsim.perception.grasping.cbam import SpatialAttention
 from ssargsim.perception.grasping.weights import GraspNetwork, load_grasp_network, resolve_weights
-from ssargsim.training.evaluation import _load, find_samples, view_mask
+from ssargsim.training.evaluation import find_samples, view_mask
+
+sys.path.insert(0, str(Path(__file__).parent))
+from table1_per_object import object_of  # noqa: E402
 
 MIDDLE, OUTER = 0.5, 1.0
 """Radii (in RMS radii of the mask) below which a pixel is the middle, above which an outer part."""
@@ -75,14 +80,14 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     network = load_grasp_network(resolve_weights(args.weights))
-    fmt, prefixes = find_samples(args.data)
+    _, prefixes = find_samples(args.data)
     stats: dict[str, list[list[tuple[float, float, float]]]] = {}
     picture = None
     for prefix in prefixes:
-        name = prefix.name.split("_", 1)[1]
+        name = object_of(prefix.name)
         if name not in args.object:
             continue
-        sample = _load(fmt, prefix, network.depth)
+        sample = load_jacquard_sample(prefix, depth=network.depth)
         mask = view_mask(sample.mask, network.size)
         if len(sample.grasps) == 0 or not mask.any():
             continue  # as Table I: only the labelled samples

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -25,6 +26,9 @@ from ssargsim.errors import MissingDataError
 from ssargsim.perception.captions import caption
 from ssargsim.perception.grasping.weights import load_grasp_network, resolve_weights
 from ssargsim.training.evaluation import EvalConfig, evaluate_folder, find_samples
+
+sys.path.insert(0, str(Path(__file__).parent))
+from table1_per_object import object_of  # noqa: E402
 
 PANELS = 2
 """Of each overlay (input, quality, angle, width), the first this many: the input and the quality."""
@@ -38,7 +42,7 @@ def object_subset(data: Path, name: str, n: int, into: Path) -> list[str]:
     fmt, prefixes = find_samples(data)
     if fmt != "simulated":
         raise MissingDataError(f"{data}: a simulated grasp set (`ssargsim data grasps`) is needed, got {fmt}")
-    chosen = [p for p in prefixes if p.name.split("_", 1)[1] == name][:n]
+    chosen = [p for p in prefixes if object_of(p.name) == name][:n]
     if not chosen:
         raise MissingDataError(f"{data}: no sample of object {name!r}")
     marker = next(f / "dataset.json" for f in (data, data.parent) if (f / "dataset.json").is_file())
